@@ -1,0 +1,1 @@
+"""The `privreal` command line: a thin Typer layer over the privreal library."""

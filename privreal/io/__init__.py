@@ -1,0 +1,1 @@
+"""File formats: atomic writes, the trajectory library (MCAP), franka-csv export."""
