@@ -1,0 +1,120 @@
+"""Render textured planes through a known camera, for tests with exact ground truth.
+
+Rendering is by inverse mapping: every (supersampled) pixel is undistorted to a ray in the
+camera frame, intersected with each plane, and the plane's texture is sampled there. Pixels
+are then averaged back to the output size, which anti-aliases edges like a real sensor.
+"""
+
+import dataclasses
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from privreal.calib.board import BoardSpec, render_board
+from privreal.calib.camera import Camera
+from privreal.calib.geometry import invert, make_T
+
+
+@dataclasses.dataclass
+class TexturedPlane:
+    """A planar texture: T_cam_plane (4, 4) places the plane frame (texture x right, texture y
+    down, z = x cross y) in the camera frame; texture (h, w) uint8 has `m_per_px` metres per
+    texel and the plane origin at continuous texel coordinate `origin_px` (u, v)."""
+
+    T_cam_plane: np.ndarray
+    texture: np.ndarray
+    m_per_px: float
+    origin_px: tuple[float, float] = (0.0, 0.0)
+
+
+class Renderer:
+    """Renders images of one camera; the undistorted pixel rays are computed once."""
+
+    def __init__(self, camera: Camera, supersample: int = 3):
+        self.camera, self.supersample = camera, supersample
+        s = supersample
+        u, v = np.meshgrid(
+            (np.arange(camera.width * s) + 0.5) / s - 0.5,
+            (np.arange(camera.height * s) + 0.5) / s - 0.5,
+        )
+        self._shape = u.shape
+        pixels = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)
+        rays = cv2.undistortPoints(pixels, camera.K, camera.dist, criteria=criteria)
+        self._rays = np.hstack([rays.reshape(-1, 2), np.ones((u.size, 1))])  # (N, 3), z = 1
+
+    def render(
+        self,
+        planes: list[TexturedPlane],
+        rng: np.random.Generator,
+        background: int = 90,
+        noise_sigma: float = 2.0,
+        blur_sigma: float = 0.5,
+    ) -> np.ndarray:
+        """Image (height, width) uint8 of `planes` (later ones occlude earlier ones), with
+        Gaussian blur (px) and additive Gaussian noise (grey levels)."""
+        image = np.full(len(self._rays), float(background))
+        for plane in planes:
+            self._paint(image, plane)
+        image = cv2.resize(
+            image.reshape(self._shape), self.camera.size, interpolation=cv2.INTER_AREA
+        )
+        if blur_sigma > 0:
+            image = cv2.GaussianBlur(image, (0, 0), blur_sigma)
+        image = image + rng.normal(0.0, noise_sigma, image.shape)
+        return np.clip(np.round(image), 0, 255).astype(np.uint8)
+
+    def _paint(self, image: np.ndarray, plane: TexturedPlane) -> None:
+        T = plane.T_cam_plane
+        H = np.column_stack([T[:3, 0], T[:3, 1], T[:3, 3]])  # plane (X, Y, 1) -> ray
+        xyw = self._rays @ np.linalg.inv(H).T
+        in_front = xyw[:, 2] > 0  # the ray meets the plane in front of the camera
+        w_safe = np.where(in_front, xyw[:, 2], 1.0)
+        map_x = (plane.origin_px[0] + xyw[:, 0] / w_safe / plane.m_per_px - 0.5)
+        map_y = (plane.origin_px[1] + xyw[:, 1] / w_safe / plane.m_per_px - 0.5)
+        h, w = plane.texture.shape
+        inside = in_front & (map_x >= 0) & (map_x <= w - 1) & (map_y >= 0) & (map_y <= h - 1)
+        sampled = cv2.remap(
+            plane.texture.astype(np.float32),
+            map_x.astype(np.float32).reshape(self._shape),
+            map_y.astype(np.float32).reshape(self._shape),
+            cv2.INTER_LINEAR,
+        ).ravel()
+        image[inside] = sampled[inside]
+
+
+def board_plane(spec: BoardSpec, T_cam_board: np.ndarray, square_px: int = 60) -> TexturedPlane:
+    """The ChArUco board of `spec` at pose T_cam_board, with a white border of one square."""
+    texture = render_board(spec, square_px, margin_px=square_px)
+    m_per_px = spec.square_m / square_px
+    return TexturedPlane(T_cam_board, texture, m_per_px, (square_px, square_px))
+
+
+def example_camera() -> Camera:
+    """A 640x480 camera like a RealSense colour stream, with visible barrel distortion."""
+    K = np.array([[612.0, 0.0, 323.5], [0.0, 610.5, 238.2], [0.0, 0.0, 1.0]])
+    dist = np.array([-0.12, 0.06, 0.0008, -0.0005, 0.0])
+    return Camera(K, dist, 640, 480)
+
+
+def random_board_view(
+    spec: BoardSpec,
+    rng: np.random.Generator,
+    distance_m: tuple[float, float] = (0.35, 0.55),
+    tilt_deg: float = 35.0,
+    off_axis_deg: float = 8.0,
+) -> np.ndarray:
+    """T_cam_board (4, 4): the board's centre ahead of the camera, facing it, randomly tilted
+    about its x and y axes (up to tilt_deg), spun about z (up to 30 deg) and off-axis."""
+    w, h = spec.size_m
+    centre = make_T(np.eye(3), [w / 2, h / 2, 0.0])
+    tilt = Rotation.from_euler(
+        "xyz", [rng.uniform(-tilt_deg, tilt_deg), rng.uniform(-tilt_deg, tilt_deg),
+                rng.uniform(-30, 30)], degrees=True
+    ).as_matrix()
+    direction = Rotation.from_euler(
+        "xy", rng.uniform(-off_axis_deg, off_axis_deg, 2), degrees=True
+    ).apply([0.0, 0.0, 1.0])
+    T_cam_centre = make_T(tilt, direction * rng.uniform(*distance_m))
+    return T_cam_centre @ invert(centre)
