@@ -1,0 +1,173 @@
+"""Export one trajectory as franka-csv: plan.json plus one CSV per arm segment.
+
+Layout of the output folder (see docs of the CLI `privreal export`):
+- plan.json: format, robot, limits used (name and values), control_rate_hz, start_q,
+  object_pose, provenance, the fresh check results and the ordered steps
+  {"type": "arm", "csv": "segment_000.csv", "duration_s", "samples", "payload_kg"} and
+  {"type": "gripper", "action": "move"|"grasp", "width_m", "speed_mps", "force_n"}.
+- segment_NNN.csv: header t,q1..q7,dq1..dq7,ddq1..ddq7; t = i * 1 ms written "%.3f"; rad,
+  rad/s, rad/s^2 written "%.17g" (round-trips every float64); first and last rows at rest.
+
+The folder appears whole or not at all: files go into a hidden temporary folder beside it,
+which is then renamed. An existing --out must be empty or hold a previous privreal export
+(plan.json and segment_NNN.csv only), which is replaced; anything else is refused, so an
+export never deletes files it did not write. Trajectories failing any check are refused.
+"""
+
+import json
+import os
+import re
+import secrets
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from privreal.errors import BadInput, CheckFailed
+from privreal.io.atomic import check_writable_dir
+from privreal.report import failing_summary, run_checks
+from privreal.robot.limits import RobotLimits
+from privreal.trajectory import ARM_DOF, ArmSegment, Trajectory
+
+FORMAT = "privreal-franka-csv"
+FORMAT_VERSION = 1
+CSV_HEADER = ",".join(
+    ["t"] + [f"{name}{j}" for name in ("q", "dq", "ddq") for j in range(1, ARM_DOF + 1)]
+)
+_EXPORT_ENTRY = re.compile(r"plan\.json|segment_\d{3}\.csv")
+
+
+def export_franka_csv(
+    traj: Trajectory, limits: RobotLimits, out_dir: Path | str, provenance: dict
+) -> list[Path]:
+    """Check `traj` against `limits`, then write the export folder `out_dir` atomically.
+
+    Returns the written paths (plan.json first, then the CSVs in step order).
+    Raises CheckFailed (nothing written) if a check fails or the steps do not chain from
+    start_q at rest; BadInput if out_dir is unusable.
+    """
+    out_dir = Path(out_dir)
+    checks = run_checks(traj, limits, provenance)
+    problem = failing_summary(checks) or _chain_problem(traj)
+    if problem:
+        raise CheckFailed(
+            f"trajectory {traj.id} fails its checks for the {limits.name} ({problem}); "
+            "nothing exported: pick another with --trajectory or distill again"
+        )
+    replace = _check_out_dir(out_dir)
+    files = _render(traj, limits, provenance, checks)
+    tmp = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.tmp"
+    try:
+        os.mkdir(tmp)
+        for name, text in files.items():
+            (tmp / name).write_text(text)
+        if replace:
+            old = tmp.with_suffix(".old")
+            os.rename(out_dir, old)
+            try:
+                os.rename(tmp, out_dir)
+            except OSError:
+                os.rename(old, out_dir)
+                raise
+            shutil.rmtree(old)
+        else:
+            os.replace(tmp, out_dir)
+    except OSError as exc:
+        raise BadInput(f"cannot write {out_dir}: {exc.strerror}") from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [out_dir / name for name in files]
+
+
+def _chain_problem(traj: Trajectory) -> str:
+    """What breaks the plan's contract: segments must start at start_q, chain, and rest."""
+    segments = traj.arm_segments
+    if not segments:
+        return "it has no arm segment"
+    expected = np.asarray(traj.start_q, dtype=float)
+    for k, seg in enumerate(segments):
+        if len(seg.q) < 2:
+            return f"segment {k} has fewer than 2 samples"
+        if not np.array_equal(seg.q[0], expected):
+            where = "start_q" if k == 0 else f"the end of segment {k - 1}"
+            return f"segment {k} does not start at {where}"
+        for row in (0, -1):
+            if np.any(seg.dq[row] != 0) or np.any(seg.ddq[row] != 0):
+                return f"segment {k} does not {'start' if row == 0 else 'end'} at rest"
+        expected = seg.q[-1]
+    return ""
+
+
+def _check_out_dir(out_dir: Path) -> bool:
+    """Raise BadInput unless out_dir can take the export; True if it holds one to replace."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise BadInput(f"--out {out_dir} is a file; give a folder")
+    check_writable_dir(out_dir.parent)
+    if not out_dir.exists():
+        return False
+    entries = [p.name for p in out_dir.iterdir()]
+    if not entries:
+        return False  # an empty folder is replaced by a plain rename
+    if all(_EXPORT_ENTRY.fullmatch(name) for name in entries) and _is_plan(out_dir / "plan.json"):
+        return True
+    raise BadInput(
+        f"--out {out_dir} is not empty and holds no previous privreal export; "
+        "choose a new or empty folder"
+    )
+
+
+def _is_plan(path: Path) -> bool:
+    try:
+        return json.loads(path.read_text()).get("format") == FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _render(traj: Trajectory, limits: RobotLimits, provenance: dict, checks: dict) -> dict:
+    """File name -> text: plan.json then segment_NNN.csv in step order."""
+    csvs, steps = {}, []
+    for step in traj.steps:
+        if isinstance(step, ArmSegment):
+            name = f"segment_{len(csvs):03d}.csv"
+            csvs[name] = segment_csv(step)
+            steps.append({
+                "type": "arm",
+                "csv": name,
+                "duration_s": (len(step.q) - 1) / limits.control_rate_hz,
+                "samples": len(step.q),
+                "payload_kg": step.payload_kg,
+            })
+        else:
+            steps.append({"type": "gripper", "action": step.action, "width_m": step.width_m,
+                          "speed_mps": step.speed_mps, "force_n": step.force_n})
+    plan = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "trajectory_id": traj.id,
+        "robot": limits.name,
+        "limits": limits.to_dict(),
+        "control_rate_hz": limits.control_rate_hz,
+        "start_q": np.asarray(traj.start_q, dtype=float).tolist(),
+        "object_pose": list(traj.object_pose),
+        "steps": steps,
+        "checks": checks,
+        "provenance": provenance,
+    }
+    text = json.dumps(plan, indent=2, default=_json_default) + "\n"
+    return {"plan.json": text, **csvs}
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
+def segment_csv(seg: ArmSegment) -> str:
+    """CSV text of one segment: header, then one row per 1 ms tick (t exact to the ms)."""
+    # + 0.0 writes a signed zero (a rest row of a negative move) as 0, not -0.
+    values = (np.hstack([seg.q, seg.dq, seg.ddq]).astype(np.float64) + 0.0).tolist()
+    lines = [CSV_HEADER]
+    for i, row in enumerate(values):
+        lines.append(f"{i / 1000:.3f}," + ",".join([f"{v:.17g}" for v in row]))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,139 @@
+"""Validation of a trajectory library from the file alone: the report, its table, its plot.
+
+A report is the JSON of `privreal validate --json`: {"ok", "robot", "trajectories": [{"id",
+"ok", "checks": name -> {"ok", "worst", "limit", ...}, "replay_success_rate"?}]}, where
+"worst" is the fraction of the limit used (0.93 = 93 %; ok iff <= 1).
+"""
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from privreal import check
+from privreal.io.atomic import atomic_path
+from privreal.robot.limits import RobotLimits
+from privreal.trajectory import CONTROL_DT, Library, Trajectory
+
+FAIL_MARK = "*"
+
+
+def run_checks(traj: Trajectory, limits: RobotLimits, provenance: dict) -> dict[str, dict]:
+    """Every check of privreal.check on `traj`; the table height comes from the provenance
+    ("table_z", m, in the robot base frame; None skips the table check)."""
+    return check.check_trajectory(traj, limits, provenance.get("table_z"))
+
+
+def failing_summary(checks: dict[str, dict]) -> str:
+    """'velocity 1.07 of limit, jerk 1.20 of limit' for the failing checks, '' if none."""
+    return ", ".join(
+        f"{name} {_fraction(result['worst'])} of limit"
+        for name, result in checks.items()
+        if not result["ok"]
+    )
+
+
+def validate_library(
+    library: Library,
+    limits: RobotLimits,
+    replay: Callable[[Trajectory], float] | None = None,
+) -> dict:
+    """Re-run every check on every trajectory; `replay`, if given, measures each one's
+    open-loop replay success rate (reported, not judged)."""
+    rows = []
+    for traj in library.trajectories:
+        checks = run_checks(traj, limits, library.provenance)
+        row = {"id": traj.id, "ok": all(c["ok"] for c in checks.values()), "checks": checks}
+        if replay is not None:
+            row["replay_success_rate"] = replay(traj)
+        rows.append(row)
+    return {"ok": all(r["ok"] for r in rows), "robot": limits.name, "trajectories": rows}
+
+
+def format_table(report: dict) -> str:
+    """One row per trajectory, one column per check, cells the worst fraction of the limit
+    (failing ones marked '*')."""
+    names = list(dict.fromkeys(n for r in report["trajectories"] for n in r["checks"]))
+    replay = any("replay_success_rate" in r for r in report["trajectories"])
+    header = ["trajectory", "ok", *names] + (["replay"] if replay else [])
+    rows = [header]
+    for r in report["trajectories"]:
+        cells = [r["id"], "yes" if r["ok"] else "FAIL"]
+        for name in names:
+            c = r["checks"].get(name)
+            mark = "" if c is None or c["ok"] else FAIL_MARK
+            cells.append("-" if c is None else _fraction(c["worst"]) + mark)
+        if replay:
+            rate = r.get("replay_success_rate")
+            cells.append("-" if rate is None else f"{rate:.2f}")
+        rows.append(cells)
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    lines = [
+        "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
+        for row in rows
+    ]
+    verdict = "all trajectories pass" if report["ok"] else f"{FAIL_MARK} over the limit"
+    lines.append(f"({report['robot']} limits; cells: worst fraction of the limit; {verdict})")
+    return "\n".join(lines)
+
+
+def _fraction(worst) -> str:
+    return "-" if worst is None else f"{worst:.2f}"
+
+
+def robot_view(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Velocity, acceleration, jerk as the controller sees a command stream q (T, 7), rad:
+    backward differences at 1 ms from rest before the first sample; each (T, 7)."""
+    v = np.diff(q, axis=0, prepend=q[:1]) / CONTROL_DT
+    a = np.diff(v, axis=0, prepend=v[:1] * 0) / CONTROL_DT
+    j = np.diff(a, axis=0, prepend=a[:1] * 0) / CONTROL_DT
+    return v, a, j
+
+
+def plot_trajectory(traj: Trajectory, limits: RobotLimits, png: Path | str) -> None:
+    """Save a PNG: a row per quantity (position, velocity, acceleration, jerk, torque when
+    privreal.check provides joint_torques), a column per joint, dashed lines at the limits.
+    Arm segments are drawn back to back; dotted lines mark their boundaries."""
+    from matplotlib.figure import Figure
+
+    rows = _plot_rows(traj, limits)
+    fig = Figure(figsize=(3.0 * len(limits.joint_names), 2.2 * len(rows)), layout="constrained")
+    axes = fig.subplots(len(rows), len(limits.joint_names), sharex=True, squeeze=False)
+    t = np.arange(len(rows[0][1])) * CONTROL_DT
+    bounds = np.cumsum([len(s.q) for s in traj.arm_segments])[:-1] * CONTROL_DT
+    for r, (label, value, lower, upper) in enumerate(rows):
+        for j, ax in enumerate(axes[r]):
+            ax.plot(t, value[:, j], lw=0.8)
+            ax.plot(t, np.broadcast_to(lower, value.shape)[:, j], "r--", lw=0.6)
+            ax.plot(t, np.broadcast_to(upper, value.shape)[:, j], "r--", lw=0.6)
+            for b in bounds:
+                ax.axvline(b, color="0.6", ls=":", lw=0.6)
+            if r == 0:
+                ax.set_title(limits.joint_names[j], fontsize=9)
+            if j == 0:
+                ax.set_ylabel(label, fontsize=8)
+            if r == len(rows) - 1:
+                ax.set_xlabel("t [s]", fontsize=8)
+            ax.tick_params(labelsize=7)
+    fig.suptitle(f"{traj.id} against the {limits.name} limits (as the controller sees it)")
+    with atomic_path(Path(png)) as tmp:
+        fig.savefig(tmp, format="png", dpi=80)
+
+
+def _plot_rows(traj: Trajectory, limits: RobotLimits) -> list:
+    """(label, value (T, 7), lower, upper) per quantity, segments concatenated."""
+    segs = traj.arm_segments
+    q = np.vstack([s.q for s in segs])
+    v, a, j = (np.vstack(x) for x in zip(*(robot_view(s.q) for s in segs), strict=True))
+    v_lo, v_hi = limits.velocity_bounds(q)
+    rows = [
+        ("position [rad]", q, limits.q_min, limits.q_max),
+        ("velocity [rad/s]", v, v_lo, v_hi),
+        ("acceleration [rad/s²]", a, -limits.ddq_max_effective, limits.ddq_max_effective),
+        ("jerk [rad/s³]", j, -limits.dddq_max_effective, limits.dddq_max_effective),
+    ]
+    joint_torques = getattr(check, "joint_torques", None)
+    if joint_torques is not None:
+        tau = np.vstack([joint_torques(s) for s in segs])
+        rows.append(("torque [Nm]", tau, -limits.tau_max, limits.tau_max))
+    return rows
