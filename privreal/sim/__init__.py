@@ -1,0 +1,1 @@
+"""Simulation: the MuJoCo scene and batched stepping."""

@@ -1,0 +1,208 @@
+"""The MuJoCo scene: the example-robot-data Panda, a table, a virtual table, a box, walls.
+
+World frame = robot base frame (panda_link0 at the origin), z up, metres. The real table's
+top is at z = 0 (`TABLE_TOP_Z`) in front of the robot. Collision filtering (contype /
+conaffinity bits) implements constraint relaxation without recompiling:
+
+    robot  <-> object          always
+    robot  <-> virtual table   always (a mocap box whose top sits Delta_R below the table
+                               top; Delta_R = 0 makes it the real table for the robot)
+    robot  <-> walls           always (pivot-grasp only; walls stand above the table top)
+    object <-> real table      always
+    robot  <-> real table      never (the virtual table stands in for it)
+"""
+
+import dataclasses
+import re
+
+import mujoco
+import numpy as np
+
+from privreal.paths import panda_description_dir
+from privreal.robot.limits import sim_params
+
+TABLE_TOP_Z = 0.0
+ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+
+# Collision bits.
+_ROBOT, _OBJECT, _TABLE, _VIRTUAL = 1, 2, 4, 8
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneConfig:
+    """Geometry and physics of the scene (SI units)."""
+
+    timestep_s: float = 0.005
+    table_center_xy: tuple[float, float] = (0.5, 0.0)
+    table_half_xy: tuple[float, float] = (0.3, 0.25)
+    box_size_m: tuple[float, float, float] = (0.15, 0.10, 0.06)  # full extents x, y, z
+    box_mass_kg: float = 0.3
+    friction: float = 1.0
+    walls: bool = False  # pivot-grasp: walls along the table edges block pushing off
+    wall_height_m: float = 0.04
+    finger_kp: float = 1500.0  # N/m on the finger actuator (about 60 N at full error)
+
+
+def _urdf_with_compiler() -> str:
+    """panda_collision.urdf (primitive collision shapes) with MuJoCo's compiler element."""
+    desc = panda_description_dir()
+    text = (desc / "urdf" / "panda_collision.urdf").read_text()
+    compiler = (
+        f'<mujoco><compiler meshdir="{desc / "meshes" / "collision"}" strippath="true" '
+        'fusestatic="false" discardvisual="true" balanceinertia="true"/></mujoco>'
+    )
+    return re.sub(r"(<robot[^>]*>)", r"\1" + compiler, text, count=1)
+
+
+def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
+    """The scene as an MjSpec (compile with .compile())."""
+    spec = mujoco.MjSpec.from_string(_urdf_with_compiler())
+    spec.option.timestep = cfg.timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
+    sim = sim_params()
+
+    # Robot geometry: capsules for links, box pads for the fingers.
+    for body in spec.bodies:
+        if not body.name.startswith("panda_"):
+            continue
+        body.gravcomp = 1.0  # the real robot compensates gravity in firmware
+        geoms = list(body.geoms)
+        finger = body.name.endswith("finger")
+        cylinders = [g for g in geoms if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER]
+        for g in geoms:
+            if finger or (cylinders and g.type == mujoco.mjtGeom.mjGEOM_SPHERE):
+                spec.delete(g)
+        for g in cylinders if not finger else []:
+            g.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+        if finger:
+            side = 1.0 if body.name == "panda_leftfinger" else -1.0
+            # Pad: the finger's inner face at y = 0 of the finger frame (fingers closed at 0).
+            body.add_geom(
+                name=body.name.replace("panda_", "") + "_pad",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.0105, 0.005, 0.0125],
+                pos=[0.0, side * 0.005, 0.0415],
+                friction=[1.5, 0.02, 0.002],
+                condim=4,
+            )
+            body.add_geom(  # the finger's outer body, so it cannot pass through the box
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.0105, 0.0075, 0.015],
+                pos=[0.0, side * 0.0175, 0.02],
+            )
+        for g in body.geoms:
+            g.contype, g.conaffinity = _ROBOT, _VIRTUAL
+            g.solref = [0.005, 1.0]
+
+    for name in ARM_JOINTS:
+        joint = spec.joint(name)
+        joint.armature = sim["armature"]
+        joint.damping = [sim["damping"], 0.0, 0.0]
+    for name in FINGER_JOINTS:
+        spec.joint(name).solref_limit = [0.002, 1.0]
+
+    for i, name in enumerate(ARM_JOINTS):
+        joint = spec.joint(name)
+        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_position(kp=sim["kp"][i], kv=sim["kp"][i] / 10.0)
+        act.ctrlrange = joint.range
+        act.ctrllimited = True
+    finger = spec.add_actuator(
+        name="gripper", target=FINGER_JOINTS[0], trntype=mujoco.mjtTrn.mjTRN_JOINT
+    )
+    finger.set_to_position(kp=cfg.finger_kp, kv=cfg.finger_kp / 20.0)
+    finger.ctrlrange = [0.0, 0.04]
+    finger.ctrllimited = True
+    finger.forcerange = [-70.0, 70.0]
+    finger.forcelimited = True
+
+    world = spec.worldbody
+    tx, ty = cfg.table_center_xy
+    hx, hy = cfg.table_half_xy
+    world.add_geom(
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[hx, hy, 0.02],
+        pos=[tx, ty, TABLE_TOP_Z - 0.02],
+        contype=_TABLE,
+        conaffinity=0,
+        rgba=[0.6, 0.5, 0.4, 1],
+    )
+    if cfg.walls:
+        h = cfg.wall_height_m
+        for name, pos, size in (
+            ("wall_front", [tx + hx + 0.01, ty, h / 2], [0.01, hy + 0.02, h / 2]),
+            ("wall_left", [tx, ty + hy + 0.01, h / 2], [hx, 0.01, h / 2]),
+            ("wall_right", [tx, ty - hy - 0.01, h / 2], [hx, 0.01, h / 2]),
+        ):
+            world.add_geom(
+                name=name,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=size,
+                pos=pos,
+                contype=_TABLE | _VIRTUAL,
+                conaffinity=0,
+                rgba=[0.5, 0.5, 0.5, 1],
+            )
+    vt = world.add_body(name="virtual_table", mocap=True, pos=[tx + 0.05, ty, TABLE_TOP_Z - 0.05])
+    vt.add_geom(
+        name="virtual_table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[hx + 0.15, hy + 0.25, 0.05],
+        contype=_VIRTUAL,
+        conaffinity=0,
+        rgba=[0.3, 0.6, 0.9, 0.3],
+    )
+
+    bx, by, bz = cfg.box_size_m
+    obj = world.add_body(name="object", pos=[tx, ty, TABLE_TOP_Z + bz / 2])
+    obj.add_freejoint(name="object")
+    obj.add_geom(
+        name="object",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[bx / 2, by / 2, bz / 2],
+        mass=cfg.box_mass_kg,
+        friction=[cfg.friction, 0.02, 0.002],
+        condim=4,
+        contype=_OBJECT,
+        conaffinity=_ROBOT | _TABLE,
+        solref=[0.005, 1.0],
+        rgba=[0.8, 0.3, 0.2, 1],
+    )
+    obj.add_site(name="object", size=[0.005, 0.005, 0.005])
+    spec.body("panda_hand_tcp").add_site(name="tcp", size=[0.005, 0.005, 0.005])
+
+    for pad in ("leftfinger_pad", "rightfinger_pad"):
+        spec.add_sensor(
+            name=f"{pad}_object",
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=pad,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname="object",
+            intprm=[1, 0, 1],  # data: found (count); no reduction; one slot
+        )
+    spec.add_sensor(
+        name="robot_table",
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_XBODY,
+        objname="panda_link0",  # subtree of the base: the whole robot
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname="virtual_table",
+        intprm=[3, 3, 1],  # data: found + force; reduce: net force
+    )
+
+    home = np.asarray(sim["home_q"], dtype=float)
+    key = spec.add_key(name="home")
+    key.qpos = np.concatenate([home, [0.04, 0.04], [tx, ty, TABLE_TOP_Z + bz / 2, 1, 0, 0, 0]])
+    key.ctrl = np.concatenate([home, [0.04]])
+    key.mpos = [tx + 0.05, ty, TABLE_TOP_Z - 0.05]
+    key.mquat = [1, 0, 0, 0]
+    return spec
+
+
+def build_model(cfg: SceneConfig) -> mujoco.MjModel:
+    return build_spec(cfg).compile()

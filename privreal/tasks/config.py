@@ -1,0 +1,191 @@
+"""Typed task configuration, built by factory functions (`task_config("push-grasp")`).
+
+Every number has its unit in its name or comment. The resolved configuration is written
+into every checkpoint and artifact (`to_dict`) and rebuilt from there (`from_dict`).
+"""
+
+import dataclasses
+import math
+from typing import Any
+
+from privreal.errors import BadInput
+from privreal.sim.scene import SceneConfig
+
+TASKS = ("push-grasp", "pivot-grasp")
+CURRICULUM_MODES = ("full", "no-stage1", "no-stage2", "none")
+RANDOMIZATION_LEVELS = ("none", "default", "strong")
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlConfig:
+    """Action space: end-effector deltas mapped to joint targets by damped least squares IK.
+
+    Action layout (9,), each entry clipped to [-1, 1] by the env:
+      [0:3] TCP translation delta, world frame, times `pos_step_m` per control step;
+      [3:6] TCP rotation delta (axis-angle, world frame), times `rot_step_rad`;
+      [6]   gripper: per-finger opening target 0.02 * (a + 1) m, rate-limited;
+      [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
+    """
+
+    substeps: int = 8  # physics steps per control step: 8 x 5 ms = 25 Hz control
+    pos_step_m: float = 0.03
+    rot_step_rad: float = 0.15
+    ik_damping: float = 0.05
+    finger_speed_mps: float = 0.05  # per finger; the Franka Hand closes at <= 0.1 m/s width
+
+    @property
+    def num_actions(self) -> int:
+        return 9
+
+
+@dataclasses.dataclass(frozen=True)
+class RewardConfig:
+    """IsaacLab lift weights; every term except the bonus is multiplied by the control dt."""
+
+    reach: float = 1.0
+    reach_std_m: float = 0.1
+    lift: float = 15.0
+    lift_height_m: float = 0.04  # the box's lowest corner above the table top
+    goal_coarse: float = 16.0
+    goal_coarse_std_m: float = 0.3
+    goal_fine: float = 5.0
+    goal_fine_std_m: float = 0.05
+    action_rate: float = -1e-4
+    joint_vel: float = -1e-4
+    success_bonus: float = 10.0  # once, at success (not multiplied by dt)
+
+
+@dataclasses.dataclass(frozen=True)
+class SuccessConfig:
+    """A success is physically valid: at the goal, held between both pads, within limits."""
+
+    goal_tolerance_m: float = 0.05
+    joint_limit_tolerance_rad: float = 0.01
+    finger_limit_tolerance_m: float = 0.001
+
+
+@dataclasses.dataclass(frozen=True)
+class PrivilegeConfig:
+    """The two privileges and the curriculum that removes them (paper's Algorithm 1).
+
+    The gate B(x) is open iff ||p_obj - p_tcp|| < delta_p_m * alpha and
+    ||v_obj - v_tcp|| < delta_v_mps * alpha. The paper gives 10 and 5 without units; read as
+    metres the gate never closes on a tabletop, so the defaults are chosen such that at
+    alpha = 0.85 the gate is open over the whole workspace (0.85 m, 1.7 m/s) and at the floor
+    alpha = 0.06 it admits only a hand touching the box (6 cm) moving with it (12 cm/s).
+    The force scales with alpha too, so its role shrinks by x14 before stage 3 removes it.
+    """
+
+    delta_r_start_m: float = 0.3
+    delta_r_step_m: float = 0.1
+    alpha_start: float = 0.85
+    alpha_decay: float = 0.9
+    alpha_min: float = 0.06
+    delta_p_m: float = 1.0
+    delta_v_mps: float = 2.0
+    force_max_n: float = 10.0
+    force_scales_with_alpha: bool = True
+    force_in_stage1: bool = False
+    success_threshold: float = 0.7
+    success_window: int = 256  # finished episodes per decision; reset after each change
+
+
+@dataclasses.dataclass(frozen=True)
+class RandomizationConfig:
+    """Named randomization events, applied at reset (observation noise at every step).
+
+    Ranges are half-widths of uniform distributions around the nominal value; `level` none
+    turns every event off, strong doubles every range.
+    """
+
+    level: str = "default"
+    object_pose_center: tuple[float, float, float] = (0.5, 0.0, 0.0)  # x m, y m, yaw rad
+    object_xy_m: float = 0.08  # x, y ~ center + U(-0.08, 0.08)
+    object_yaw_rad: float = math.pi / 6  # yaw ~ center + U(-pi/6, pi/6)
+    object_size_rel: float = 0.05  # each extent * U(0.95, 1.05)
+    object_mass_rel: float = 0.3  # mass * U(0.7, 1.3)
+    friction_rel: float = 0.3  # object friction * U(0.7, 1.3)
+    actuator_gain_rel: float = 0.1  # arm kp, kv * U(0.9, 1.1)
+    observation_noise: float = 0.002  # Gaussian sigma on every observation entry
+    joint_offset_rad: float = 0.05  # initial arm joints: home + U(-0.05, 0.05)
+
+    def scale(self) -> float:
+        return {"none": 0.0, "default": 1.0, "strong": 2.0}[self.level]
+
+
+@dataclasses.dataclass(frozen=True)
+class GoalConfig:
+    """Goal position of the object's centre, sampled per episode, world frame, m."""
+
+    x_m: tuple[float, float] = (0.4, 0.6)
+    y_m: tuple[float, float] = (-0.1, 0.1)
+    z_m: tuple[float, float] = (0.2, 0.3)
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskConfig:
+    """Everything that defines the environment; a checkpoint stores it resolved."""
+
+    task: str
+    scene: SceneConfig
+    control: ControlConfig = ControlConfig()
+    reward: RewardConfig = RewardConfig()
+    success: SuccessConfig = SuccessConfig()
+    privileges: PrivilegeConfig = PrivilegeConfig()
+    randomization: RandomizationConfig = RandomizationConfig()
+    goal: GoalConfig = GoalConfig()
+    episode_length_s: float = 10.0
+
+    @property
+    def control_dt(self) -> float:
+        return self.scene.timestep_s * self.control.substeps
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(round(self.episode_length_s / self.control_dt))
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def replace(self, **changes) -> "TaskConfig":
+        return dataclasses.replace(self, **changes)
+
+
+_SECTIONS = {
+    "scene": SceneConfig,
+    "control": ControlConfig,
+    "reward": RewardConfig,
+    "success": SuccessConfig,
+    "privileges": PrivilegeConfig,
+    "randomization": RandomizationConfig,
+    "goal": GoalConfig,
+}
+
+
+def task_config(task: str, randomization: str = "default") -> TaskConfig:
+    """The default configuration of `task` ('push-grasp' or 'pivot-grasp')."""
+    if task not in TASKS:
+        raise BadInput(f"unknown task {task!r}; choose one of {', '.join(TASKS)}")
+    if randomization not in RANDOMIZATION_LEVELS:
+        raise BadInput(
+            f"unknown randomization {randomization!r}; choose {', '.join(RANDOMIZATION_LEVELS)}"
+        )
+    scene = SceneConfig(walls=task == "pivot-grasp")
+    return TaskConfig(
+        task=task, scene=scene, randomization=RandomizationConfig(level=randomization)
+    )
+
+
+def from_dict(raw: dict[str, Any]) -> TaskConfig:
+    """Rebuild a TaskConfig from `to_dict()` output (as stored in a checkpoint)."""
+
+    def build(cls, values: dict):
+        kwargs = {}
+        for field in dataclasses.fields(cls):
+            if field.name in values:
+                value = values[field.name]
+                kwargs[field.name] = tuple(value) if isinstance(value, list) else value
+        return cls(**kwargs)
+
+    sections = {name: build(cls, raw[name]) for name, cls in _SECTIONS.items()}
+    return TaskConfig(task=raw["task"], episode_length_s=raw["episode_length_s"], **sections)

@@ -1,0 +1,344 @@
+"""The batched push-grasp / pivot-grasp environment (numpy; the rsl-rl adapter wraps it).
+
+One `BoxEnv` steps N simulations of the scene with `mujoco.batch.Batch`. Privileges are per
+environment and take effect at each environment's reset, so an episode never changes its
+rules half-way: `set_privileges(stage, delta_r, alpha, version)` sets what the next resets use.
+"""
+
+import dataclasses
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from privreal.privileges import gate_open, virtual_force
+from privreal.sim.scene import ARM_JOINTS, TABLE_TOP_Z, build_model
+from privreal.tasks import rewards
+from privreal.tasks.config import TaskConfig
+
+OBS_LAYOUT = (  # name, size: the policy observation, in order
+    ("arm_q", 7), ("arm_dq", 7), ("finger_q", 2), ("finger_dq", 2),
+    ("tcp_pos", 3), ("tcp_rot6", 6), ("obj_pos", 3), ("obj_rot6", 6),
+    ("obj_linvel", 3), ("obj_angvel", 3), ("goal", 3), ("obj_minus_tcp", 3),
+    ("last_action", 9),
+)
+CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1), ("stage", 3))
+FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
+
+
+@dataclasses.dataclass
+class StepResult:
+    """What one control step returns; arrays over the N environments."""
+
+    obs: np.ndarray  # (N, policy dim)
+    critic_obs: np.ndarray  # (N, critic dim)
+    reward: np.ndarray  # (N,)
+    terminated: np.ndarray  # (N,) bool: success or object fell
+    truncated: np.ndarray  # (N,) bool: time limit
+    success: np.ndarray  # (N,) bool, physically valid success this step
+    terms: dict[str, np.ndarray]  # weighted reward terms, (N,) each
+    gate: np.ndarray  # (N,) bool, virtual force gate open and active
+    robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
+    finished_versions: np.ndarray  # (N,) curriculum version each done episode started under
+
+
+class BoxEnv:
+    """N parallel simulations of one task.
+
+    cfg: resolved task config; num_envs: N; seed: seeds every random draw; nthread: physics
+    threads (the machine's cores); record: keep every physics step's arm+finger positions.
+    """
+
+    def __init__(self, cfg: TaskConfig, num_envs: int, seed: int, nthread: int = 2,
+                 record: bool = False):
+        self.cfg = cfg
+        self.num_envs = num_envs
+        self.model = build_model(cfg.scene)
+        self.batch = mujoco.batch.Batch(self.model, num_envs, nthread, persistent=True)
+        self.rng = np.random.default_rng(seed)
+        self.record = record
+        m = self.model
+        self.dt = cfg.control_dt
+        self.max_steps = cfg.max_episode_steps
+
+        self._qpos = self.batch.bind("qpos")
+        self._qvel = self.batch.bind("qvel")
+        self._ctrl = self.batch.bind("ctrl")
+        self._xfrc = self.batch.bind("xfrc_applied")
+        self._mocap = self.batch.bind("mocap_pos")
+        self._sensor = self.batch.bind("sensordata")
+        self._site_xpos = self.batch.bind("site_xpos")
+        self._site_xmat = self.batch.bind("site_xmat")
+
+        self._arm_qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in ARM_JOINTS])
+        self._arm_dadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in ARM_JOINTS])
+        obj_joint = m.joint("object")
+        self._obj_qadr = m.jnt_qposadr[obj_joint.id]
+        self._obj_dadr = m.jnt_dofadr[obj_joint.id]
+        self._finger_qadr = np.array([m.jnt_qposadr[m.joint(f"panda_finger_joint{i}").id]
+                                      for i in (1, 2)])
+        self._finger_dadr = np.array([m.jnt_dofadr[m.joint(f"panda_finger_joint{i}").id]
+                                      for i in (1, 2)])
+        self._obj_body = m.body("object").id
+        self._obj_geom = m.geom("object").id
+        self._tcp_site = m.site("tcp").id
+        self._obj_site = m.site("object").id
+        self._tcp_body = m.site_bodyid[self._tcp_site]
+        self._sensor_adr = {m.sensor(i).name: m.sensor_adr[i] for i in range(m.nsensor)}
+        self._arm_range = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]]
+        self._key_qpos = m.key_qpos[0].copy()
+        self._vt_offset = m.key_mpos[0].copy()  # virtual table at Delta_R = 0
+        self._home_q = self._key_qpos[self._arm_qadr]
+
+        # Per-environment model parameters for randomization (allocated once).
+        self._geom_friction = self.batch.expand("geom_friction")
+        self._geom_size = self.batch.expand("geom_size")
+        self._geom_rbound = self.batch.expand("geom_rbound")
+        self._geom_aabb = self.batch.expand("geom_aabb")
+        self._body_mass = self.batch.expand("body_mass")
+        self._body_inertia = self.batch.expand("body_inertia")
+        self._gainprm = self.batch.expand("actuator_gainprm")
+        self._biasprm = self.batch.expand("actuator_biasprm")
+        self._nominal = {
+            "friction": m.geom_friction[self._obj_geom].copy(),
+            "size": m.geom_size[self._obj_geom].copy(),
+            "mass": m.body_mass[self._obj_body],
+            "inertia": m.body_inertia[self._obj_body].copy(),
+            "kp": m.actuator_gainprm[:7, 0].copy(),
+            "kv": -m.actuator_biasprm[:7, 2].copy(),
+        }
+
+        n = num_envs
+        self.stage = np.full(n, 3, dtype=int)
+        self.delta_r = np.zeros(n)
+        self.alpha = np.full(n, cfg.privileges.alpha_min)
+        self.version = np.zeros(n, dtype=int)
+        self._next = (3, 0.0, cfg.privileges.alpha_min, 0)
+        self.force_in_stage1 = cfg.privileges.force_in_stage1
+        self.goal = np.zeros((n, 3))
+        self.half_size = np.tile(self._nominal["size"], (n, 1))
+        self.step_count = np.zeros(n, dtype=int)
+        self.prev_action = np.zeros((n, cfg.control.num_actions))
+        self.finger_target = np.full(n, 0.04)
+        self.tcp_prev = np.zeros((n, 3))
+        self.gate = np.zeros(n, dtype=bool)
+        self.randomization_drawn: list[dict] = [{} for _ in range(n)]
+        self.substep_qpos: np.ndarray | None = None  # (N, substeps, 9) when recording
+        self.reset(np.arange(n))
+
+    # ----------------------------------------------------------------- privileges
+    def set_privileges(self, stage: int, delta_r: float, alpha: float, version: int) -> None:
+        """Privileges that environments get at their next reset."""
+        self._next = (stage, delta_r, alpha, version)
+
+    def _force_active(self) -> np.ndarray:
+        return (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
+
+    # ----------------------------------------------------------------- reset
+    def reset(self, ids: np.ndarray) -> None:
+        """Reset environments `ids` (sorted unique) with fresh randomization."""
+        ids = np.asarray(ids, dtype=int)
+        if len(ids) == 0:
+            return
+        self.batch.reset(ids=ids, keyframe=np.zeros(len(ids), dtype=int),
+                         stage=mujoco.mjtStage.mjSTAGE_NONE)
+        stage, delta_r, alpha, version = self._next
+        self.stage[ids], self.delta_r[ids], self.alpha[ids], self.version[ids] = (
+            stage, delta_r, alpha, version)
+        self._randomize(ids)
+        self._mocap[ids, 0] = self._vt_offset - np.array([0.0, 0.0, 1.0]) * delta_r
+        g = self.cfg.goal
+        self.goal[ids] = self.rng.uniform(
+            [g.x_m[0], g.y_m[0], g.z_m[0]], [g.x_m[1], g.y_m[1], g.z_m[1]], size=(len(ids), 3))
+        self.step_count[ids] = 0
+        self.prev_action[ids] = 0.0
+        self.finger_target[ids] = 0.04
+        self._ctrl[ids, :7] = self._qpos[ids][:, self._arm_qadr]
+        self._ctrl[ids, 7] = 0.04
+        self._xfrc[ids] = 0.0
+        self.batch.set_const(ids)
+        self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
+
+    def _randomize(self, ids: np.ndarray) -> None:
+        """Named events; distributions in RandomizationConfig. Records what was drawn."""
+        r = self.cfg.randomization
+        k = r.scale()
+        n = len(ids)
+        u = lambda half, shape=(): self.rng.uniform(-half, half, size=(n, *shape))  # noqa: E731
+        cx, cy, cyaw = r.object_pose_center
+        xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
+        yaw = cyaw + u(r.object_yaw_rad * k)
+        size = self._nominal["size"] * (1.0 + u(r.object_size_rel * k, (3,)))
+        mass_scale = 1.0 + u(r.object_mass_rel * k)
+        friction_scale = 1.0 + u(r.friction_rel * k)
+        gain_scale = 1.0 + u(r.actuator_gain_rel * k, (7,))
+        offsets = u(r.joint_offset_rad * k, (7,))
+
+        g, b = self._obj_geom, self._obj_body
+        self._geom_size[ids, g] = size
+        self._geom_rbound[ids, g] = np.linalg.norm(size, axis=1)
+        self._geom_aabb[ids, g, 3:] = size
+        self.half_size[ids] = size
+        self._geom_friction[ids, g] = self._nominal["friction"] * friction_scale[:, None]
+        self._body_mass[ids, b] = self._nominal["mass"] * mass_scale
+        self._body_inertia[ids, b] = self._nominal["inertia"] * mass_scale[:, None]
+        kp = self._nominal["kp"] * gain_scale
+        kv = self._nominal["kv"] * gain_scale
+        self._gainprm[ids, :7, 0] = kp
+        self._biasprm[ids, :7, 1] = -kp
+        self._biasprm[ids, :7, 2] = -kv
+
+        q = self._qpos[ids]
+        arm = np.clip(self._home_q + offsets, self._arm_range[:, 0], self._arm_range[:, 1])
+        q[:, self._arm_qadr] = arm
+        o = self._obj_qadr
+        q[:, o:o + 2] = xy
+        q[:, o + 2] = TABLE_TOP_Z + size[:, 2]
+        q[:, o + 3:o + 7] = np.stack(
+            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1)
+        self._qpos[ids] = q
+        self._qvel[ids] = 0.0
+        for row, i in enumerate(ids):
+            self.randomization_drawn[i] = {
+                "object_pose": [float(xy[row, 0]), float(xy[row, 1]), float(yaw[row])],
+                "object_half_size_m": size[row].tolist(),
+                "object_mass_kg": float(self._nominal["mass"] * mass_scale[row]),
+                "friction_scale": float(friction_scale[row]),
+                "actuator_gain_scale": gain_scale[row].tolist(),
+                "initial_arm_q": arm[row].tolist(),
+            }
+
+    # ----------------------------------------------------------------- state
+    def arm_q(self) -> np.ndarray:
+        """(N, 7) rad."""
+        return self._qpos[:, self._arm_qadr]
+
+    def object_pos(self) -> np.ndarray:
+        return self._qpos[:, self._obj_qadr:self._obj_qadr + 3]
+
+    def tcp_pos(self) -> np.ndarray:
+        return self._site_xpos[:, self._tcp_site]
+
+    def _object_rot(self) -> np.ndarray:
+        return self._site_xmat[:, self._obj_site].reshape(-1, 3, 3)
+
+    def lowest_corner_z(self) -> np.ndarray:
+        """z of the box's lowest corner, (N,) m: centre z - sum_i |R_zi| * half_i."""
+        rot = self._object_rot()
+        return self.object_pos()[:, 2] - np.sum(np.abs(rot[:, 2, :]) * self.half_size, axis=1)
+
+    def pad_contacts(self) -> np.ndarray:
+        """(N, 2) contact counts of the left and right finger pads with the object."""
+        s = self._sensor
+        return np.stack([s[:, self._sensor_adr["leftfinger_pad_object"]],
+                         s[:, self._sensor_adr["rightfinger_pad_object"]]], axis=1)
+
+    def observe(self) -> tuple[np.ndarray, np.ndarray]:
+        """Policy (N, 57) and critic (N, 65) observations, fresh arrays."""
+        q, v = self._qpos, self._qvel
+        o, od = self._obj_qadr, self._obj_dadr
+        tcp_rot = self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
+        obj_rot = self._object_rot()
+        parts = [
+            q[:, self._arm_qadr], v[:, self._arm_dadr], q[:, self._finger_qadr],
+            v[:, self._finger_dadr], self.tcp_pos(), tcp_rot[:, :, :2].reshape(-1, 6),
+            self.object_pos(), obj_rot[:, :, :2].reshape(-1, 6), v[:, od:od + 3],
+            v[:, od + 3:od + 6], self.goal, self.object_pos() - self.tcp_pos(),
+            self.prev_action,
+        ]
+        obs = np.concatenate(parts, axis=1)
+        noise = self.cfg.randomization.observation_noise * self.cfg.randomization.scale()
+        if noise > 0:
+            obs = obs + self.rng.normal(0.0, noise, size=obs.shape)
+        stage_onehot = np.eye(3)[self.stage - 1]
+        critic = np.concatenate(
+            [obs, np.minimum(self.pad_contacts(), 1.0), self.delta_r[:, None],
+             self.alpha[:, None], self.gate[:, None].astype(float), stage_onehot], axis=1)
+        return obs, critic
+
+    # ----------------------------------------------------------------- step
+    def _ik_targets(self, action: np.ndarray) -> np.ndarray:
+        """Joint targets (N, 7) rad from TCP deltas by damped least squares."""
+        c = self.cfg.control
+        jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), self.tcp_pos())
+        jac = np.concatenate([jacp, jacr], axis=1)[:, :, self._arm_dadr]  # (N, 6, 7)
+        err = np.concatenate([action[:, 0:3] * c.pos_step_m, action[:, 3:6] * c.rot_step_rad],
+                             axis=1)
+        jjt = jac @ jac.transpose(0, 2, 1) + (c.ik_damping**2) * np.eye(6)
+        dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
+        target = self.arm_q() + dq
+        return np.clip(target, self._arm_range[:, 0], self._arm_range[:, 1])
+
+    def step(self, action: np.ndarray) -> StepResult:
+        """Advance every environment by one control step; done ones are reset.
+
+        action: (N, 9), clipped here to [-1, 1] (rsl-rl does not clip).
+        """
+        cfg = self.cfg
+        action = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        self._ctrl[:, :7] = self._ik_targets(action)
+        desired = 0.02 * (action[:, 6] + 1.0)
+        max_move = cfg.control.finger_speed_mps * self.dt
+        self.finger_target += np.clip(desired - self.finger_target, -max_move, max_move)
+        self._ctrl[:, 7] = self.finger_target
+
+        p_obj, p_tcp = self.object_pos().copy(), self.tcp_pos().copy()
+        v_obj = self._qvel[:, self._obj_dadr:self._obj_dadr + 3].copy()
+        v_tcp = (p_tcp - self.tcp_prev) / self.dt
+        pc = cfg.privileges
+        self.gate = gate_open(p_obj, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m,
+                              pc.delta_v_mps) & self._force_active()
+        scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
+        self._xfrc[:, self._obj_body, :3] = virtual_force(
+            action[:, 7:9], self.gate, self._force_active(), np.broadcast_to(scale, self.alpha.shape))
+        self.tcp_prev = p_tcp
+
+        if self.record:
+            rec = self.batch.rollout(cfg.control.substeps, record=("qpos",))
+            self.substep_qpos = rec["qpos"][:, :, :9].copy()
+            self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
+        else:
+            self.batch.step(nstep=cfg.control.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self.step_count += 1
+
+        success = self._success()
+        p_obj, p_tcp = self.object_pos(), self.tcp_pos()
+        terms = rewards.weighted_terms(
+            cfg.reward, self.dt, p_tcp=p_tcp, p_obj=p_obj, goal=self.goal,
+            lowest_corner_z=self.lowest_corner_z(), table_z=TABLE_TOP_Z, action=action,
+            prev_action=self.prev_action, dq_arm=self._qvel[:, self._arm_dadr],
+            success=success)
+        reward = sum(terms.values())
+        self.prev_action = action
+        fell = p_obj[:, 2] < FALL_Z
+        diverged = ~np.isfinite(self._qpos).all(axis=1)
+        terminated = success | fell | diverged
+        truncated = (self.step_count >= self.max_steps) & ~terminated
+        force = self._sensor[:, self._sensor_adr["robot_table"] + 1:
+                             self._sensor_adr["robot_table"] + 4]
+        table_force = np.linalg.norm(force, axis=1)
+        finished_versions = self.version.copy()
+
+        obs, critic = self.observe()  # terminal observation, before reset
+        done = np.flatnonzero(terminated | truncated)
+        if len(done):
+            self.reset(done)
+            obs_new, critic_new = self.observe()
+            obs[done], critic[done] = obs_new[done], critic_new[done]
+        return StepResult(obs, critic, np.nan_to_num(reward), terminated, truncated, success,
+                          terms, self.gate.copy(), table_force, finished_versions)
+
+    def _success(self) -> np.ndarray:
+        """Physically valid success: at the goal, between both pads, all joints in limits."""
+        s = self.cfg.success
+        at_goal = np.linalg.norm(self.object_pos() - self.goal, axis=1) < s.goal_tolerance_m
+        held = (self.pad_contacts() > 0).all(axis=1)
+        q = self.arm_q()
+        tol = s.joint_limit_tolerance_rad
+        arm_ok = ((q >= self._arm_range[:, 0] - tol) & (q <= self._arm_range[:, 1] + tol)).all(1)
+        fingers = self._qpos[:, self._finger_qadr]
+        ft = s.finger_limit_tolerance_m
+        fingers_ok = ((fingers >= -ft) & (fingers <= 0.04 + ft)).all(axis=1)
+        lifted = self.lowest_corner_z() > TABLE_TOP_Z + self.cfg.reward.lift_height_m
+        return at_goal & held & arm_ok & fingers_ok & lifted

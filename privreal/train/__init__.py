@@ -1,0 +1,1 @@
+"""Training: the rsl-rl VecEnv adapter, PPO configuration, the training loop, checkpoints."""

@@ -1,0 +1,36 @@
+"""PPO settings for rsl-rl 5.x (nested dicts with class names)."""
+
+import dataclasses
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    num_steps_per_env: int = 24
+    hidden_dims: tuple[int, ...] = (256, 128, 64)
+    learning_rate: float = 1e-3
+    num_learning_epochs: int = 5
+    num_mini_batches: int = 4
+    entropy_coef: float = 0.006
+    gamma: float = 0.98
+    lam: float = 0.95
+    init_std: float = 1.0
+
+    def runner_cfg(self) -> dict:
+        """The dict OnPolicyRunner takes."""
+        model = {"class_name": "MLPModel", "hidden_dims": list(self.hidden_dims),
+                 "activation": "elu", "obs_normalization": True}
+        return {
+            "num_steps_per_env": self.num_steps_per_env,
+            "save_interval": 10**9,  # privreal saves its own checkpoints
+            "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
+            "algorithm": {
+                "class_name": "PPO", "learning_rate": self.learning_rate,
+                "num_learning_epochs": self.num_learning_epochs,
+                "num_mini_batches": self.num_mini_batches, "entropy_coef": self.entropy_coef,
+                "gamma": self.gamma, "lam": self.lam, "schedule": "adaptive",
+                "desired_kl": 0.01, "max_grad_norm": 1.0, "clip_param": 0.2,
+            },
+            "actor": {**model, "distribution_cfg": {"class_name": "GaussianDistribution",
+                                                    "init_std": self.init_std}},
+            "critic": dict(model),
+        }

@@ -1,0 +1,68 @@
+"""rsl-rl VecEnv adapter over BoxEnv: torch tensors in and out, curriculum bookkeeping."""
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from privreal.curriculum import Curriculum
+from privreal.tasks.env import BoxEnv
+
+
+class PrivilegedVecEnv(VecEnv):
+    """Feeds finished episodes to the curriculum; its changes reach envs at their reset."""
+
+    def __init__(self, env: BoxEnv, curriculum: Curriculum):
+        self.env = env
+        self.curriculum = curriculum
+        self.num_envs = env.num_envs
+        self.num_actions = env.cfg.control.num_actions
+        self.max_episode_length = env.max_steps
+        self.device = "cpu"
+        self.cfg = env.cfg.to_dict()
+        self.episode_length_buf = torch.zeros(env.num_envs, dtype=torch.long)
+        self.apply_curriculum()
+        self._obs = self._tensordict(*env.observe())
+        self.reset_stats()
+
+    def apply_curriculum(self) -> None:
+        s = self.curriculum.state
+        self.env.set_privileges(s.stage, s.delta_r, s.alpha, s.version)
+
+    def reset_stats(self) -> None:
+        """Clear the per-iteration statistics (gate-open fraction, episode outcomes)."""
+        self.stats = {"steps": 0, "gate_open": 0, "episodes": 0, "successes": 0,
+                      "returns": [], "terms": {}}
+        self._returns = np.zeros(self.num_envs)
+
+    @staticmethod
+    def _tensordict(obs: np.ndarray, critic: np.ndarray) -> TensorDict:
+        return TensorDict(
+            {"policy": torch.tensor(obs, dtype=torch.float32),
+             "critic": torch.tensor(critic, dtype=torch.float32)},
+            batch_size=[obs.shape[0]])
+
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def step(self, actions: torch.Tensor):
+        r = self.env.step(actions.detach().cpu().numpy())
+        done = r.terminated | r.truncated
+        self._returns += r.reward
+        st = self.stats
+        st["steps"] += self.num_envs
+        st["gate_open"] += int(r.gate.sum())
+        for name, value in r.terms.items():
+            st["terms"][name] = st["terms"].get(name, 0.0) + float(value.sum())
+        idx = np.flatnonzero(done)
+        if len(idx):
+            st["episodes"] += len(idx)
+            st["successes"] += int(r.success[idx].sum())
+            st["returns"].extend(self._returns[idx].tolist())
+            self._returns[idx] = 0.0
+            self.curriculum.record(r.success[idx].tolist(), r.finished_versions[idx].tolist())
+        self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
+        self._obs = self._tensordict(r.obs, r.critic_obs)
+        extras = {"time_outs": torch.tensor(r.truncated, dtype=torch.float32), "log": {}}
+        return (self._obs, torch.tensor(r.reward, dtype=torch.float32),
+                torch.tensor(done, dtype=torch.float32), extras)
