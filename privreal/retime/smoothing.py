@@ -1,0 +1,56 @@
+"""Turn a dense, noisy joint path into few smooth waypoints before retiming.
+
+toppra on thousands of noisy points is slow and its result long: filter, then reduce.
+"""
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+FILTER_ORDER = 2  # Butterworth order; filtfilt doubles it (zero phase)
+
+
+def _low_pass(q: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
+    """Zero-phase low-pass of q (T, 7); the first and last rows stay exactly as given."""
+    nyquist = 0.5 / dt
+    if cutoff_hz >= nyquist or len(q) <= 3 * (FILTER_ORDER + 1):
+        return q.copy()
+    b, a = butter(FILTER_ORDER, cutoff_hz / nyquist)
+    y = filtfilt(b, a, q, axis=0, padtype="odd")
+    u = np.linspace(0.0, 1.0, len(q))[:, None]
+    return y + (q[0] - y[0]) * (1 - u) + (q[-1] - y[-1]) * u
+
+
+def _douglas_peucker(q: np.ndarray, tolerance: float) -> np.ndarray:
+    """Indices of q (T, 7) to keep so that every dropped row lies within `tolerance` (max-norm,
+    rad) of the joint-space chord between its kept neighbours."""
+    keep = np.zeros(len(q), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(q) - 1)]
+    while stack:
+        i, k = stack.pop()
+        if k - i < 2:
+            continue
+        a, chord = q[i], q[k] - q[i]
+        inner = q[i + 1 : k] - a
+        denom = float(chord @ chord)
+        t = np.clip(inner @ chord / denom, 0.0, 1.0) if denom > 0 else np.zeros(k - i - 1)
+        dist = np.max(np.abs(inner - t[:, None] * chord), axis=1)
+        j = int(np.argmax(dist))
+        if dist[j] > tolerance:
+            keep[i + 1 + j] = True
+            stack += [(i, i + 1 + j), (i + 1 + j, k)]
+    return np.flatnonzero(keep)
+
+
+def smooth_and_reduce(
+    q_dense: np.ndarray, dt: float, cutoff_hz: float = 2.0, tolerance_rad: float = 2e-3
+) -> np.ndarray:
+    """Waypoints (N, 7) rad from a dense path q_dense (T, 7) rad sampled every dt s.
+
+    Zero-phase Butterworth low-pass at cutoff_hz (scipy filtfilt; the end rows are kept
+    exactly), then Douglas-Peucker reduction: every filtered sample lies within tolerance_rad
+    (max over joints) of the polyline through the returned waypoints.
+    """
+    q_dense = np.asarray(q_dense, dtype=float)
+    smooth = _low_pass(q_dense, dt, cutoff_hz)
+    return smooth[_douglas_peucker(smooth, tolerance_rad)]

@@ -1,0 +1,57 @@
+"""Time-optimal path parametrization (toppra) under joint velocity and acceleration limits."""
+
+from collections.abc import Callable
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+from privreal.errors import BadInput
+
+toppra.setup_logging("WARNING")
+
+VelocityBounds = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def path_through(waypoints: np.ndarray) -> toppra.SplineInterpolator:
+    """Cubic spline through waypoints (N, 7) rad, parametrized by cumulative joint distance (rad).
+
+    Consecutive waypoints must differ (see `dedupe`).
+    """
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))]
+    bc = "natural" if len(waypoints) > 2 else "clamped"
+    return toppra.SplineInterpolator(s, waypoints, bc_type=bc)
+
+
+def time_optimal(
+    path: toppra.SplineInterpolator,
+    velocity_bounds: VelocityBounds | np.ndarray,
+    acc_max: np.ndarray,
+    gridpoints: int,
+):
+    """Time-optimal rest-to-rest toppra trajectory along `path`.
+
+    velocity_bounds: either a (7,) symmetric limit (rad/s) or a function q (7,) -> (lower,
+    upper) rad/s for position-dependent limits (FR3). acc_max: (7,) rad/s^2. gridpoints: number
+    of toppra stages. Uses ParametrizeConstAccel so the acceleration between gridpoints is the
+    one toppra planned. Returns a toppra trajectory callable as traj(t, order).
+    """
+    if callable(velocity_bounds):
+
+        def vlim(s: float) -> np.ndarray:
+            lo, hi = velocity_bounds(path(s))
+            return np.c_[lo, hi]
+
+        vel = toppra.constraint.JointVelocityConstraintVarying(vlim)
+    else:
+        vel = toppra.constraint.JointVelocityConstraint(np.c_[-velocity_bounds, velocity_bounds])
+    acc = toppra.constraint.JointAccelerationConstraint(np.c_[-acc_max, acc_max])
+    grid = np.linspace(path.path_interval[0], path.path_interval[1], gridpoints + 1)
+    algo = toppra.algorithm.TOPPRA(
+        [vel, acc], path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
+    )
+    traj = algo.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        raise BadInput("toppra found no feasible time parametrization; check the waypoints and limits")
+    return traj
