@@ -71,12 +71,10 @@ class RobotLimits:
             upper = np.broadcast_to(self.dq_max_effective, q.shape)
             return -upper, upper
         m = self.velocity_model
-        upper = np.minimum(
-            m.vmax, np.maximum(0.0, -m.offset + np.sqrt(np.maximum(0.0, 2 * m.decel * (m.q_hi - q))))
-        ) - self.epsilon
-        lower = np.maximum(
-            -m.vmax, np.minimum(0.0, m.offset - np.sqrt(np.maximum(0.0, 2 * m.decel * (q - m.q_lo))))
-        ) + self.epsilon
+        room_up = np.sqrt(np.maximum(0.0, 2 * m.decel * (m.q_hi - q)))
+        room_down = np.sqrt(np.maximum(0.0, 2 * m.decel * (q - m.q_lo)))
+        upper = np.minimum(m.vmax, np.maximum(0.0, -m.offset + room_up)) - self.epsilon
+        lower = np.maximum(-m.vmax, np.minimum(0.0, m.offset - room_down)) + self.epsilon
         return lower, upper
 
     def to_dict(self) -> dict:

@@ -237,7 +237,7 @@ class BoxEnv:
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         """Policy (N, 57) and critic (N, 65) observations, fresh arrays."""
         q, v = self._qpos, self._qvel
-        o, od = self._obj_qadr, self._obj_dadr
+        od = self._obj_dadr
         tcp_rot = self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
         obj_rot = self._object_rot()
         parts = [
@@ -290,8 +290,9 @@ class BoxEnv:
         self.gate = gate_open(p_obj, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m,
                               pc.delta_v_mps) & self._force_active()
         scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
+        scale = np.broadcast_to(scale, self.alpha.shape)
         self._xfrc[:, self._obj_body, :3] = virtual_force(
-            action[:, 7:9], self.gate, self._force_active(), np.broadcast_to(scale, self.alpha.shape))
+            action[:, 7:9], self.gate, self._force_active(), scale)
         self.tcp_prev = p_tcp
 
         if self.record:
