@@ -14,8 +14,11 @@ Layout (every message is CDR, so rosbags' AnyReader and Foxglove read the file a
 
 Floats round-trip bit-exactly: arrays as CDR float64, everything else as JSON (Python writes
 the shortest repr that reads back to the same double). checks and info must be JSON values.
-The reader checks every CRC (chunks, data section, summary) and turns any defect into
-BadInput with one line.
+
+Integrity: MCAP CRCs cover chunks (the messages) and the summary, but the Python writer leaves
+the data section CRC at 0, so metadata records would go unchecked; each privreal record
+therefore carries its own "crc32" (of the JSON of its other fields), and the header lists the
+trajectory ids. The reader checks all of these and turns any defect into one-line BadInput.
 """
 
 import json
@@ -69,18 +72,17 @@ def write_library(path: Path | str, library: Library) -> None:
     _check_writable(library)
     with atomic_path(Path(path)) as tmp, open(tmp, "wb") as f:
         writer = Writer(f)
-        writer.add_metadata(
-            "privreal",
-            {
-                "format": FORMAT,
-                "format_version": FORMAT_VERSION,
-                "provenance": _dumps(library.provenance),
-            },
-        )
+        writer.add_metadata("privreal", _sealed({
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "provenance": _dumps(library.provenance),
+            "trajectory_ids": _dumps([t.id for t in library.trajectories]),
+        }))
         schema = writer.register_msgdef(JOINT_TRAJECTORY, _msgdef(JOINT_TRAJECTORY))
         for traj in library.trajectories:
-            writer.add_metadata("privreal/trajectory", {"id": traj.id, "trajectory": _dumps(
-                _trajectory_doc(traj))})
+            writer.add_metadata("privreal/trajectory", _sealed({
+                "id": traj.id, "trajectory": _dumps(_trajectory_doc(traj)),
+            }))
             start_ns = 0
             for k, seg in enumerate(traj.arm_segments):
                 writer.write_message(
@@ -106,6 +108,20 @@ def _check_writable(library: Library) -> None:
 
 def _dumps(value) -> str:
     return json.dumps(value, default=_json_default, sort_keys=True)
+
+
+def _sealed(fields: dict[str, str]) -> dict[str, str]:
+    """fields plus "crc32": the CRC-32 of their canonical JSON."""
+    return {**fields, "crc32": str(zlib.crc32(_dumps(fields).encode()))}
+
+
+def _unsealed(record: Metadata) -> dict[str, str]:
+    """A record's fields without "crc32"; ValueError if the CRC does not match."""
+    fields = dict(record.metadata)
+    crc = fields.pop("crc32", None)
+    if crc != str(zlib.crc32(_dumps(fields).encode())):
+        raise ValueError(f"CRC mismatch in metadata record {record.name!r}")
+    return fields
 
 
 def _json_default(value):
@@ -170,12 +186,15 @@ def read_library(path: Path | str) -> Library:
             f"this privreal reads version {FORMAT_VERSION}: upgrade privreal"
         )
     try:
+        header = _unsealed(next(m for m in metadata if m.name == "privreal"))
         segments = _decode_segments(schemas, channels, messages)
-        trajectories = [
-            _trajectory(m.metadata["id"], json.loads(m.metadata["trajectory"]), segments)
-            for m in metadata
-            if m.name == "privreal/trajectory"
-        ]
+        docs = [_unsealed(m) for m in metadata if m.name == "privreal/trajectory"]
+        ids = [d["id"] for d in docs]
+        if ids != json.loads(header["trajectory_ids"]):
+            raise ValueError(f"trajectory records {ids} differ from the header's list")
+        if set(segments) - {arm_topic(i) for i in ids}:
+            raise ValueError("arm messages of an unknown trajectory")
+        trajectories = [_trajectory(d["id"], json.loads(d["trajectory"]), segments) for d in docs]
         provenance = json.loads(header["provenance"])
     except (KeyError, TypeError, IndexError, *_PARSE_ERRORS) as exc:
         raise BadInput(f"{path} is a damaged privreal trajectory library ({_reason(exc)}); "
