@@ -42,6 +42,9 @@ class SceneConfig:
     walls: bool = False  # pivot-grasp: walls along the table edges block pushing off
     wall_height_m: float = 0.04
     finger_kp: float = 1500.0  # N/m on the finger actuator (about 60 N at full error)
+    # Start configuration, rad: the TCP 15 cm above the table at (0.5, 0), pointing down.
+    # Closer to the box than Menagerie's home (TCP at 0.52 m), where the reaching term is flat.
+    initial_arm_q: tuple[float, ...] = (0.0, 0.1513, 0.0, -2.398, 0.0, 2.5494, -0.7854)
 
 
 def _urdf_with_compiler() -> str:
@@ -195,7 +198,7 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         intprm=[3, 3, 1],  # data: found + force; reduce: net force
     )
 
-    home = np.asarray(sim["home_q"], dtype=float)
+    home = np.asarray(cfg.initial_arm_q, dtype=float)
     key = spec.add_key(name="home")
     key.qpos = np.concatenate([home, [0.04, 0.04], [tx, ty, TABLE_TOP_Z + bz / 2, 1, 0, 0, 0]])
     key.ctrl = np.concatenate([home, [0.04]])

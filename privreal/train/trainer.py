@@ -89,6 +89,8 @@ def train(s: TrainSettings) -> dict:
     with contextlib.redirect_stdout(sys.stderr):  # rsl-rl prints the models; keep stdout clean
         runner = OnPolicyRunner(venv, ppo.runner_cfg(), log_dir=None, device="cpu")
     start, env_steps = 0, 0
+    # Spread episode starts over the horizon so resets do not all fall in one iteration.
+    env.step_count[:] = env.rng.integers(0, env.max_steps, size=env.num_envs)
     if resumed:
         runner.alg.load(resumed, None, strict=True)
         start, env_steps = resumed["infos"]["iteration"], resumed["infos"]["env_steps"]
