@@ -21,7 +21,8 @@ ENVELOPE_PAD_RAD = 0.01  # position padding when bounding FR3 velocity limits ov
 # headroom lets each ruckig segment catch up what the jerk limit costs it (at a velocity limit
 # a position deficit could never be recovered and ruckig would take a long detour).
 TOPPRA_VELOCITY_SHARE = 0.997
-TOPPRA_ACCELERATION_SHARE = 0.99
+DEVIATION_STRIDE = 5  # path deviation is measured every 5 ms (toppra evaluation is slow)
+TOPPRA_ACCELERATION_SHARE = 0.98
 
 
 @dataclasses.dataclass
@@ -91,10 +92,11 @@ def _knots(traj, waypoints: np.ndarray, bounds: _Bounds, spacing: float) -> Knot
 
 
 def _deviation(traj, t_end: np.ndarray, durations: np.ndarray, q: np.ndarray) -> float:
-    """Max |q - toppra(t')| over q (T, 7), t' mapping the time within each ruckig segment
+    """Max |q - toppra(t')| over every DEVIATION_STRIDE-th row of q (T, 7), t' mapping the time within each ruckig segment
     (durations (S,) s) linearly onto toppra's time between its start and end knots (t_end (S,))."""
+    q = q[::DEVIATION_STRIDE]
     starts = np.r_[0.0, np.cumsum(durations)]
-    t = np.arange(len(q)) * CONTROL_DT
+    t = np.arange(len(q)) * CONTROL_DT * DEVIATION_STRIDE
     i = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(durations) - 1)
     t_knot = np.r_[0.0, t_end]
     frac = np.clip((t - starts[i]) / durations[i], 0.0, 1.0)
@@ -113,7 +115,7 @@ def retime(
 
     safety: fraction (0, 1] of libfranka's effective velocity, acceleration and jerk limits
     used. knot_spacing_s: toppra time between ruckig knots, s. gridpoints: toppra stages
-    (default 20 per waypoint interval, 500 .. 2000). The stream starts exactly at waypoints[0]
+    (default 10 per waypoint interval, 500 .. 1000). The stream starts exactly at waypoints[0]
     and ends at rest at waypoints[-1]; its backward differences at 1 ms obey the limits.
     """
     waypoints = np.asarray(waypoints, dtype=float)
@@ -134,7 +136,7 @@ def retime(
     a_max = safety * limits.ddq_max_effective
     j_max = safety * limits.dddq_max_effective
     if gridpoints is None:
-        gridpoints = int(np.clip(20 * (len(path_wp) - 1), 500, 2000))
+        gridpoints = int(np.clip(10 * (len(path_wp) - 1), 500, 1000))
     if limits.velocity_model is None:
         velocity = TOPPRA_VELOCITY_SHARE * bounds(limits.q_min)[1]
     else:  # a segment spans at most v * knot_spacing_s

@@ -9,6 +9,7 @@ limits. Intermediate ruckig waypoints are never used (the open version calls a c
 """
 
 import dataclasses
+from itertools import accumulate
 
 import numpy as np
 import ruckig
@@ -51,7 +52,7 @@ def make_reachable(knots: Knots, a_max: np.ndarray, j_max: np.ndarray) -> None:
 
 
 MAX_STRETCH = 1.2  # a segment may take this times toppra's time between its knots
-MAX_SKIP = 4  # knots a segment may pass over when the next one is not reachable in time
+MAX_SKIP = 8  # knots a segment may pass over when the next one is not reachable in time
 
 
 def solve_chain(
@@ -116,22 +117,21 @@ def _pieces(trajs: list[ruckig.Trajectory], dof: int) -> list[np.ndarray]:
     """Constant-jerk pieces per joint: arrays (P, 5) of (t_start, p, v, a, j), global time.
 
     Time-synchronized profiles of all joints end together at each segment's duration, so the
-    pieces of consecutive segments abut; a last piece holds the final state.
+    pieces of consecutive segments abut; a last piece holds the final state. Pieces of zero
+    duration are kept: searchsorted never selects them.
     """
-    rows: list[list[tuple]] = [[] for _ in range(dof)]
+    rows: list[list] = [[] for _ in range(dof)]
     t0 = 0.0
     for traj in trajs:
         for d, prof in enumerate(traj.profiles[0]):
-            t = t0
             brake = prof.brake
-            for k in range(2):
-                if brake.t[k] > 0:
+            t = t0
+            if brake.duration > 0:
+                for k in range(2):
                     rows[d].append((t, brake.p[k], brake.v[k], brake.a[k], brake.j[k]))
                     t += brake.t[k]
-            for k in range(7):
-                if prof.t[k] > 0:
-                    rows[d].append((t, prof.p[k], prof.v[k], prof.a[k], prof.j[k]))
-                    t += prof.t[k]
+            start = list(accumulate(prof.t[:6], initial=t))
+            rows[d].extend(zip(start, prof.p[:7], prof.v[:7], prof.a[:7], prof.j, strict=True))
         t0 += traj.duration
     for d, prof in enumerate(trajs[-1].profiles[0]):
         rows[d].append((t0, prof.p[7], 0.0, 0.0, 0.0))  # hold the final state at rest

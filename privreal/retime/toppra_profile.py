@@ -53,5 +53,5 @@ def time_optimal(
     )
     traj = algo.compute_trajectory(0.0, 0.0)
     if traj is None:
-        raise BadInput("toppra found no feasible time parametrization; check the waypoints and limits")
+        raise BadInput("toppra found no time parametrization; check the waypoints and limits")
     return traj
