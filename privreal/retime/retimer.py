@@ -92,8 +92,10 @@ def _knots(traj, waypoints: np.ndarray, bounds: _Bounds, spacing: float) -> Knot
 
 
 def _deviation(traj, t_end: np.ndarray, durations: np.ndarray, q: np.ndarray) -> float:
-    """Max |q - toppra(t')| over every DEVIATION_STRIDE-th row of q (T, 7), t' mapping the time within each ruckig segment
-    (durations (S,) s) linearly onto toppra's time between its start and end knots (t_end (S,))."""
+    """Max |q - toppra(t')| over every DEVIATION_STRIDE-th row of q (T, 7).
+
+    t' maps the time within each ruckig segment (durations (S,) s) linearly onto toppra's time
+    between its start and end knots (t_end (S,) s)."""
     q = q[::DEVIATION_STRIDE]
     starts = np.r_[0.0, np.cumsum(durations)]
     t = np.arange(len(q)) * CONTROL_DT * DEVIATION_STRIDE
