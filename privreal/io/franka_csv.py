@@ -47,8 +47,9 @@ def export_franka_csv(
     start_q at rest; BadInput if out_dir is unusable.
     """
     out_dir = Path(out_dir)
-    checks = run_checks(traj, limits, provenance)
-    problem = failing_summary(checks) or _chain_problem(traj)
+    problem = _chain_problem(traj)
+    checks = {} if problem else run_checks(traj, limits, provenance)
+    problem = problem or failing_summary(checks)
     if problem:
         raise CheckFailed(
             f"trajectory {traj.id} fails its checks for the {limits.name} ({problem}); "

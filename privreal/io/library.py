@@ -107,21 +107,26 @@ def _check_writable(library: Library) -> None:
 
 
 def _dumps(value) -> str:
-    return json.dumps(value, default=_json_default, sort_keys=True)
+    """JSON keeping key order (so a read library prints like the one written)."""
+    return json.dumps(value, default=_json_default)
 
 
 def _sealed(fields: dict[str, str]) -> dict[str, str]:
     """fields plus "crc32": the CRC-32 of their canonical JSON."""
-    return {**fields, "crc32": str(zlib.crc32(_dumps(fields).encode()))}
+    return {**fields, "crc32": _crc(fields)}
 
 
 def _unsealed(record: Metadata) -> dict[str, str]:
     """A record's fields without "crc32"; ValueError if the CRC does not match."""
     fields = dict(record.metadata)
     crc = fields.pop("crc32", None)
-    if crc != str(zlib.crc32(_dumps(fields).encode())):
+    if crc != _crc(fields):
         raise ValueError(f"CRC mismatch in metadata record {record.name!r}")
     return fields
+
+
+def _crc(fields: dict[str, str]) -> str:
+    return str(zlib.crc32(json.dumps(fields, sort_keys=True).encode()))
 
 
 def _json_default(value):

@@ -1,0 +1,157 @@
+"""franka-csv export: the committed golden export, the layout, refusals, the output folder."""
+
+import dataclasses
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from privreal.errors import BadInput, CheckFailed
+from privreal.io.franka_csv import CSV_HEADER, export_franka_csv
+from privreal.io.library import read_library
+from privreal.robot.limits import load_limits
+from privreal.trajectory import ArmSegment, GripperAction
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "golden"
+_spec = importlib.util.spec_from_file_location("regen_golden", ROOT / "scripts/regen_golden.py")
+golden = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(golden)
+
+PANDA = load_limits("panda")
+
+
+@pytest.fixture
+def traj():
+    return golden.golden_library().trajectories[0]
+
+
+def export(traj, out: Path, limits=PANDA) -> list[Path]:
+    return export_franka_csv(traj, limits, out, golden.golden_provenance())
+
+
+def test_export_matches_committed_golden_files(tmp_path):
+    """Byte for byte; after an intended change run scripts/regen_golden.py and review."""
+    golden.regenerate(tmp_path)
+    committed = sorted(p.name for p in (GOLDEN / "franka_csv").iterdir())
+    assert sorted(p.name for p in (tmp_path / "franka_csv").iterdir()) == committed
+    for name in committed:
+        assert (tmp_path / "franka_csv" / name).read_bytes() == (
+            GOLDEN / "franka_csv" / name).read_bytes(), f"{name} differs from tests/golden"
+
+
+def test_export_of_the_committed_library_matches_too(tmp_path):
+    lib = read_library(GOLDEN / "traj.mcap")
+    export_franka_csv(lib.trajectories[0], PANDA, tmp_path / "out", lib.provenance)
+    for name in ("plan.json", "segment_000.csv", "segment_001.csv"):
+        assert (tmp_path / "out" / name).read_text() == (GOLDEN / "franka_csv" / name).read_text()
+
+
+def test_layout(traj, tmp_path):
+    paths = export(traj, tmp_path / "out")
+    assert [p.name for p in paths] == ["plan.json", "segment_000.csv", "segment_001.csv"]
+    plan = json.loads(paths[0].read_text())
+    assert plan["robot"] == "panda" and plan["limits"]["name"] == "panda"
+    assert plan["limits"]["dq_max"] == PANDA.dq_max.tolist()
+    assert plan["control_rate_hz"] == 1000
+    assert plan["start_q"] == traj.start_q.tolist()
+    assert plan["provenance"] == golden.golden_provenance()
+    assert all(c["ok"] for c in plan["checks"].values())
+    assert plan["steps"] == [
+        {"type": "arm", "csv": "segment_000.csv", "duration_s": 0.2, "samples": 201,
+         "payload_kg": 0.0},
+        {"type": "gripper", "action": "grasp", "width_m": 0.05, "speed_mps": 0.05,
+         "force_n": 20.0},
+        {"type": "arm", "csv": "segment_001.csv", "duration_s": 0.15, "samples": 151,
+         "payload_kg": 0.3},
+        {"type": "gripper", "action": "move", "width_m": 0.08, "speed_mps": 0.1, "force_n": 0.0},
+    ]
+    previous_end = np.asarray(traj.start_q)
+    for path, seg in zip(paths[1:], traj.arm_segments, strict=True):
+        lines = path.read_text().splitlines()
+        assert lines[0] == CSV_HEADER == (
+            "t,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7")
+        rows = [line.split(",") for line in lines[1:]]
+        assert [r[0] for r in rows] == [f"{i / 1000:.3f}" for i in range(len(seg.q))]
+        assert rows[1][0] == "0.001" and rows[-1][0] == f"{(len(seg.q) - 1) / 1000:.3f}"
+        values = np.array([[float(v) for v in r[1:]] for r in rows])
+        expected = np.hstack([seg.q, seg.dq, seg.ddq]) + 0.0  # -0.0 is written as 0
+        assert values.tobytes() == expected.tobytes()  # full precision
+        assert np.array_equal(values[0, :7], previous_end)  # starts where the last one ended
+        assert not values[[0, -1], 7:].any()  # first and last rows at rest
+        previous_end = values[-1, :7]
+
+
+def compressed(seg: ArmSegment, factor: int) -> ArmSegment:
+    """The same path `factor` times faster: velocity x factor, acceleration x factor^2."""
+    idx = np.r_[np.arange(0, len(seg.q) - 1, factor), len(seg.q) - 1]
+    return ArmSegment(q=seg.q[idx], dq=seg.dq[idx] * factor, ddq=seg.ddq[idx] * factor**2,
+                      payload_kg=seg.payload_kg)
+
+
+def test_refuses_a_limit_violation_and_writes_nothing(traj, tmp_path):
+    traj.steps[0] = compressed(traj.steps[0], 4)
+    with pytest.raises(CheckFailed, match="fails its checks for the panda") as info:
+        export(traj, tmp_path / "out")
+    assert "acceleration" in str(info.value) and "\n" not in str(info.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("defect", ["start", "chain", "moving_start", "moving_end", "no_arm"])
+def test_refuses_steps_that_do_not_chain_at_rest(traj, tmp_path, defect):
+    first, second = traj.steps[0], traj.steps[2]
+    if defect == "start":
+        traj.start_q = traj.start_q + 1e-9
+    elif defect == "chain":
+        traj.steps[2] = dataclasses.replace(second, q=second.q + 1e-9)
+    elif defect == "moving_start":
+        first.dq = first.dq.copy()
+        first.dq[0, 3] = 1e-12
+    elif defect == "moving_end":
+        second.ddq = second.ddq.copy()
+        second.ddq[-1, 0] = -1e-12
+    else:
+        traj.steps = [GripperAction("move", 0.08, 0.1)]
+    with pytest.raises(CheckFailed, match="nothing exported"):
+        export(traj, tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_out_dir_rules(traj, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    export(traj, out)  # an empty folder is fine
+    first = {p.name: p.read_bytes() for p in out.iterdir()}
+    traj.steps = traj.steps[:2]
+    export(traj, out)  # a previous export is replaced whole: no stale segment_001.csv
+    assert sorted(p.name for p in out.iterdir()) == ["plan.json", "segment_000.csv"]
+    assert (out / "segment_000.csv").read_bytes() == first["segment_000.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temporary leftovers
+
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(BadInput, match="not empty"):
+        export(traj, out)
+    assert (out / "notes.txt").read_text() == "mine"
+
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "plan.json").write_text('{"format": "something-else"}')
+    with pytest.raises(BadInput, match="not empty"):
+        export(traj, other)
+
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    with pytest.raises(BadInput, match="is a file"):
+        export(traj, a_file)
+    with pytest.raises(BadInput, match="cannot create output folder"):
+        export(traj, a_file / "sub" / "out")
+
+
+def test_fr3_export_names_its_limits(traj, tmp_path):
+    """The golden moves are inside the FR3 limits too; the plan names the limits used."""
+    fr3 = load_limits("fr3")
+    paths = export(traj, tmp_path / "out", limits=fr3)
+    plan = json.loads(paths[0].read_text())
+    assert plan["robot"] == "fr3" and plan["limits"]["ddq_max"] == fr3.ddq_max.tolist()
