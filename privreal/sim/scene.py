@@ -40,7 +40,7 @@ class SceneConfig:
     box_mass_kg: float = 0.3
     friction: float = 1.0
     walls: bool = False  # pivot-grasp: walls along the table edges block pushing off
-    wall_height_m: float = 0.04
+    wall_height_m: float = 0.06
     finger_kp: float = 1500.0  # N/m on the finger actuator (about 60 N at full error)
     # Start configuration, rad: the TCP 15 cm above the table at (0.5, 0), pointing down.
     # Closer to the box than Menagerie's home (TCP at 0.52 m), where the reaching term is flat.
@@ -172,7 +172,6 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         condim=4,
         contype=_OBJECT,
         conaffinity=_ROBOT | _TABLE,
-        solref=[0.005, 1.0],
         rgba=[0.8, 0.3, 0.2, 1],
     )
     obj.add_site(name="object", size=[0.005, 0.005, 0.005])

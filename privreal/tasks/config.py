@@ -83,7 +83,7 @@ class PrivilegeConfig:
     alpha_min: float = 0.06
     delta_p_m: float = 1.0
     delta_v_mps: float = 2.0
-    force_max_n: float = 10.0
+    force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
     success_threshold: float = 0.7

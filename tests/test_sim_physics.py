@@ -1,0 +1,118 @@
+"""Physics of the real scene: virtual table, real table, virtual force. Steps real MuJoCo."""
+
+import numpy as np
+import pytest
+
+from privreal.sim.scene import TABLE_TOP_Z
+from privreal.tasks.config import task_config
+from privreal.tasks.env import BoxEnv
+
+DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
+
+
+def make_env(stage: int, delta_r: float, alpha: float = 0.85, **privileges) -> BoxEnv:
+    cfg = task_config("push-grasp", randomization="none")
+    if privileges:
+        import dataclasses
+
+        cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, **privileges))
+    env = BoxEnv(cfg, 1, seed=0, nthread=1)
+    env.set_privileges(stage, delta_r, alpha, 0)
+    env.reset(np.array([0]))
+    return env
+
+
+def move_object(env: BoxEnv, x: float, y: float) -> None:
+    q = env._qpos[0].copy()
+    q[env._obj_qadr:env._obj_qadr + 2] = (x, y)
+    env._qpos[0] = q
+    env.batch.forward(stage=1)
+
+
+def descend(env: BoxEnv, steps: int) -> list[float]:
+    heights = []
+    for _ in range(steps):
+        env.step(DOWN[None])
+        heights.append(float(env.tcp_pos()[0, 2]))
+    return heights
+
+
+def test_hand_passes_below_real_table_and_stops_on_virtual_table():
+    env = make_env(stage=1, delta_r=0.2)
+    move_object(env, 0.75, 0.2)  # out of the hand's way
+    heights = descend(env, 60)
+    # The finger pads' lower edge is about 2 cm below the TCP.
+    assert min(heights) < TABLE_TOP_Z - 0.15, "the hand should pass through the real table"
+    # The virtual table's top is at -0.2 m; the pads stop on it (1 cm soft-contact allowance).
+    assert min(heights) > TABLE_TOP_Z - 0.2 - 0.01, "the hand should stop on the virtual table"
+    assert max(heights[-20:]) < TABLE_TOP_Z - 0.15, "the hand should stay down there"
+    assert env.step(np.zeros((1, 9))).robot_table_force[0] > 1.0
+
+
+def test_stage3_hand_stops_on_real_table():
+    env = make_env(stage=3, delta_r=0.0)
+    move_object(env, 0.75, 0.2)
+    heights = descend(env, 40)
+    assert min(heights) > TABLE_TOP_Z, "with Delta_R = 0 the virtual table is the real one"
+
+
+def test_object_never_passes_through_real_table_even_when_pressed():
+    env = make_env(stage=1, delta_r=0.3)
+    half_z = env.half_size[0, 2]
+    for _ in range(60):  # the hand presses straight down on the box centre
+        env.step(DOWN[None])
+        assert env.object_pos()[0, 2] > TABLE_TOP_Z + half_z - 0.006
+
+
+def _push(env: BoxEnv, force_xy: tuple[float, float], steps: int = 10) -> np.ndarray:
+    start = env.object_pos()[0].copy()
+    action = np.zeros((1, 9))
+    action[0, 7:9] = force_xy
+    for _ in range(steps):
+        env.step(action)
+    return env.object_pos()[0] - start
+
+
+def test_virtual_force_moves_object_in_x_only_when_gate_open():
+    env = make_env(stage=2, delta_r=0.0, alpha=0.85)
+    moved = _push(env, (0.8, 0.0), steps=5)  # 0.8 * 0.85 * 6 N = 4.1 N > friction 2.9 N
+    assert moved[0] > 0.02
+    assert abs(moved[1]) < 1e-3
+    assert abs(moved[2]) < 3e-3
+
+
+def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():
+    # alpha = 0.06 admits 6 cm; the hand starts about 12 cm from the box centre.
+    for stage, alpha in ((2, 0.06), (3, 0.85), (1, 0.85)):
+        env = make_env(stage=stage, delta_r=0.0 if stage > 1 else 0.3, alpha=alpha)
+        moved = _push(env, (1.0, 1.0))
+        assert np.linalg.norm(moved[:2]) < 1e-3, (stage, alpha)
+
+
+def test_force_in_stage1_option_turns_it_on():
+    env = make_env(stage=1, delta_r=0.3, alpha=0.85, force_in_stage1=True)
+    assert _push(env, (0.0, -1.0))[1] < -0.02
+
+
+@pytest.mark.parametrize("task", ["push-grasp", "pivot-grasp"])
+def test_box_stood_on_end_is_not_lifted(task):
+    env = BoxEnv(task_config(task, randomization="none"), 1, seed=0, nthread=1)
+    q = env._qpos[0].copy()
+    o = env._obj_qadr
+    half_x = env.half_size[0, 0]
+    # Rotate 90 deg about y: the 15 cm extent becomes vertical; centre at 7.5 cm.
+    q[o:o + 7] = [0.6, 0.1, half_x, np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0]
+    env._qpos[0] = q
+    env.batch.forward(stage=1)
+    assert env.object_pos()[0, 2] > 0.07
+    assert abs(env.lowest_corner_z()[0] - TABLE_TOP_Z) < 1e-6
+    assert not env._success()[0]
+
+
+def test_walls_block_the_box_in_pivot_grasp():
+    env = BoxEnv(task_config("pivot-grasp", randomization="none"), 1, seed=0, nthread=1)
+    env.set_privileges(2, 0.0, 0.85, 0)
+    env.reset(np.array([0]))
+    moved = _push(env, (0.0, 0.7), steps=40)  # towards the +y edge at 0.25 m
+    assert env.object_pos()[0, 1] < 0.25, "the wall must stop the box at the table edge"
+    assert moved[1] > 0.1
