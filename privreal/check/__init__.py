@@ -1,0 +1,5 @@
+"""The independent checker: does a 1 kHz stream stay within every limit of the real robot?"""
+
+from privreal.check.checker import check_segment, check_trajectory
+
+__all__ = ["check_segment", "check_trajectory"]
