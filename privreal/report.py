@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from privreal import check
+from privreal.check.kinematic import differences
 from privreal.io.atomic import atomic_path
 from privreal.robot.limits import RobotLimits
 from privreal.trajectory import CONTROL_DT, Library, Trajectory
@@ -51,12 +52,13 @@ def validate_library(
 
 
 def format_table(report: dict) -> str:
-    """One row per trajectory, one column per check, cells the worst fraction of the limit
-    (failing ones marked '*')."""
+    """One row per trajectory, one column per check (names wrapped at '_' onto two header
+    lines), cells the worst fraction of the limit, failing ones marked '*'."""
     names = list(dict.fromkeys(n for r in report["trajectories"] for n in r["checks"]))
     replay = any("replay_success_rate" in r for r in report["trajectories"])
-    header = ["trajectory", "ok", *names] + (["replay"] if replay else [])
-    rows = [header]
+    titles = ["trajectory", "ok", *names] + (["replay"] if replay else [])
+    top, bottom = zip(*(t.split("_", 1) if "_" in t else ("", t) for t in titles), strict=True)
+    rows = [list(top), list(bottom)]
     for r in report["trajectories"]:
         cells = [r["id"], "yes" if r["ok"] else "FAIL"]
         for name in names:
@@ -67,27 +69,18 @@ def format_table(report: dict) -> str:
             rate = r.get("replay_success_rate")
             cells.append("-" if rate is None else f"{rate:.2f}")
         rows.append(cells)
-    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(titles))]
     lines = [
         "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
         for row in rows
     ]
     verdict = "all trajectories pass" if report["ok"] else f"{FAIL_MARK} over the limit"
     lines.append(f"({report['robot']} limits; cells: worst fraction of the limit; {verdict})")
-    return "\n".join(lines)
+    return "\n".join(line for line in lines if line)
 
 
 def _fraction(worst) -> str:
     return "-" if worst is None else f"{worst:.2f}"
-
-
-def robot_view(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Velocity, acceleration, jerk as the controller sees a command stream q (T, 7), rad:
-    backward differences at 1 ms from rest before the first sample; each (T, 7)."""
-    v = np.diff(q, axis=0, prepend=q[:1]) / CONTROL_DT
-    a = np.diff(v, axis=0, prepend=v[:1] * 0) / CONTROL_DT
-    j = np.diff(a, axis=0, prepend=a[:1] * 0) / CONTROL_DT
-    return v, a, j
 
 
 def plot_trajectory(traj: Trajectory, limits: RobotLimits, png: Path | str) -> None:
@@ -124,7 +117,7 @@ def _plot_rows(traj: Trajectory, limits: RobotLimits) -> list:
     """(label, value (T, 7), lower, upper) per quantity, segments concatenated."""
     segs = traj.arm_segments
     q = np.vstack([s.q for s in segs])
-    v, a, j = (np.vstack(x) for x in zip(*(robot_view(s.q) for s in segs), strict=True))
+    v, a, j = (np.vstack(x) for x in zip(*(differences(s.q) for s in segs), strict=True))
     v_lo, v_hi = limits.velocity_bounds(q)
     rows = [
         ("position [rad]", q, limits.q_min, limits.q_max),

@@ -19,23 +19,25 @@ from privreal.trajectory import ArmSegment, GripperAction, Library, Trajectory
 
 GOLDEN_DIR = Path(__file__).resolve().parents[1] / "tests" / "golden"
 HOME_Q = np.array([0.0, 0.0, 0.0, -1.5708, 0.0, 1.5708, -0.7853])  # rad
+HOLD_SAMPLES = 2  # rows repeated at the end of a move
 
 
 def septic_segment(
     q0: np.ndarray, q1: np.ndarray, duration_ms: int, payload_kg: float = 0.0
 ) -> ArmSegment:
     """Rest-to-rest move q0 -> q1 (rad, shape (7,)) along s(tau) = 35 tau^4 - 84 tau^5 +
-    70 tau^6 - 20 tau^7, sampled every 1 ms; velocity, acceleration and jerk are zero at both
-    ends, and the last row is exactly q1. Peaks: |dq| = 2.1875 d/T, |ddq| = 7.513 d/T^2,
+    70 tau^6 - 20 tau^7 over duration_ms + 1 samples at 1 ms, then HOLD_SAMPLES more at
+    exactly q1, so that the controller's backward differences (velocity, acceleration) are
+    zero at the last row too. Peaks: |dq| = 2.1875 d/T, |ddq| = 7.513 d/T^2,
     |dddq| = 52.5 d/T^3 with d = q1 - q0 and T the duration."""
-    tau = np.arange(duration_ms + 1)[:, None] / duration_ms
+    tau = np.r_[np.arange(duration_ms + 1), [duration_ms] * HOLD_SAMPLES][:, None] / duration_ms
     T = duration_ms / 1000
     d = np.asarray(q1, dtype=float) - np.asarray(q0, dtype=float)
     s = 35 * tau**4 - 84 * tau**5 + 70 * tau**6 - 20 * tau**7
     ds = 140 * tau**3 - 420 * tau**4 + 420 * tau**5 - 140 * tau**6
     dds = 420 * tau**2 - 1680 * tau**3 + 2100 * tau**4 - 840 * tau**5
     q = q0 + s * d
-    q[-1] = q1
+    q[-1 - HOLD_SAMPLES:] = q1
     return ArmSegment(q=q, dq=ds * d / T, ddq=dds * d / T**2, payload_kg=payload_kg)
 
 

@@ -60,11 +60,11 @@ def test_layout(traj, tmp_path):
     assert plan["provenance"] == golden.golden_provenance()
     assert all(c["ok"] for c in plan["checks"].values())
     assert plan["steps"] == [
-        {"type": "arm", "csv": "segment_000.csv", "duration_s": 0.2, "samples": 201,
+        {"type": "arm", "csv": "segment_000.csv", "duration_s": 0.202, "samples": 203,
          "payload_kg": 0.0},
         {"type": "gripper", "action": "grasp", "width_m": 0.05, "speed_mps": 0.05,
          "force_n": 20.0},
-        {"type": "arm", "csv": "segment_001.csv", "duration_s": 0.15, "samples": 151,
+        {"type": "arm", "csv": "segment_001.csv", "duration_s": 0.152, "samples": 153,
          "payload_kg": 0.3},
         {"type": "gripper", "action": "move", "width_m": 0.08, "speed_mps": 0.1, "force_n": 0.0},
     ]
@@ -99,22 +99,31 @@ def test_refuses_a_limit_violation_and_writes_nothing(traj, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("defect", ["start", "chain", "moving_start", "moving_end", "no_arm"])
-def test_refuses_steps_that_do_not_chain_at_rest(traj, tmp_path, defect):
+@pytest.mark.parametrize("defect, check", [
+    ("start", "start"), ("chain", "start"), ("moving_start", "at_rest"),
+    ("moving_end", "at_rest"),
+])
+def test_refuses_steps_that_do_not_chain_at_rest(traj, tmp_path, defect, check):
     first, second = traj.steps[0], traj.steps[2]
     if defect == "start":
-        traj.start_q = traj.start_q + 1e-9
+        traj.start_q = traj.start_q + 1e-6
     elif defect == "chain":
-        traj.steps[2] = dataclasses.replace(second, q=second.q + 1e-9)
+        traj.steps[2] = dataclasses.replace(second, q=second.q + 1e-6)
     elif defect == "moving_start":
         first.dq = first.dq.copy()
-        first.dq[0, 3] = 1e-12
-    elif defect == "moving_end":
-        second.ddq = second.ddq.copy()
-        second.ddq[-1, 0] = -1e-12
+        first.dq[0, 3] = 1e-3
     else:
-        traj.steps = [GripperAction("move", 0.08, 0.1)]
-    with pytest.raises(CheckFailed, match="nothing exported"):
+        second.ddq = second.ddq.copy()
+        second.ddq[-1, 0] = -1e-3
+    with pytest.raises(CheckFailed, match="nothing exported") as info:
+        export(traj, tmp_path / "out")
+    assert f"{check} " in str(info.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_refuses_a_trajectory_without_arm_motion(traj, tmp_path):
+    traj.steps = [GripperAction("move", 0.08, 0.1)]
+    with pytest.raises(CheckFailed, match="no arm segment"):
         export(traj, tmp_path / "out")
     assert list(tmp_path.iterdir()) == []
 

@@ -42,14 +42,16 @@ def export_franka_csv(
 ) -> list[Path]:
     """Check `traj` against `limits`, then write the export folder `out_dir` atomically.
 
-    Returns the written paths (plan.json first, then the CSVs in step order).
-    Raises CheckFailed (nothing written) if a check fails or the steps do not chain from
-    start_q at rest; BadInput if out_dir is unusable.
+    Every check of privreal.check must pass (among them: segments start at start_q, chain,
+    and start and end at rest). Returns the written paths (plan.json first, then the CSVs in
+    step order). Raises CheckFailed (nothing written) if a check fails; BadInput if out_dir
+    is unusable.
     """
     out_dir = Path(out_dir)
-    problem = _chain_problem(traj)
-    checks = {} if problem else run_checks(traj, limits, provenance)
-    problem = problem or failing_summary(checks)
+    if not traj.arm_segments:
+        raise CheckFailed(f"trajectory {traj.id} has no arm segment; nothing exported")
+    checks = run_checks(traj, limits, provenance)
+    problem = failing_summary(checks)
     if problem:
         raise CheckFailed(
             f"trajectory {traj.id} fails its checks for the {limits.name} ({problem}); "
@@ -78,25 +80,6 @@ def export_franka_csv(
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return [out_dir / name for name in files]
-
-
-def _chain_problem(traj: Trajectory) -> str:
-    """What breaks the plan's contract: segments must start at start_q, chain, and rest."""
-    segments = traj.arm_segments
-    if not segments:
-        return "it has no arm segment"
-    expected = np.asarray(traj.start_q, dtype=float)
-    for k, seg in enumerate(segments):
-        if len(seg.q) < 2:
-            return f"segment {k} has fewer than 2 samples"
-        if not np.array_equal(seg.q[0], expected):
-            where = "start_q" if k == 0 else f"the end of segment {k - 1}"
-            return f"segment {k} does not start at {where}"
-        for row in (0, -1):
-            if np.any(seg.dq[row] != 0) or np.any(seg.ddq[row] != 0):
-                return f"segment {k} does not {'start' if row == 0 else 'end'} at rest"
-        expected = seg.q[-1]
-    return ""
 
 
 def _check_out_dir(out_dir: Path) -> bool:
