@@ -16,6 +16,8 @@ from privreal.trajectory import CONTROL_DT, ArmSegment
 # row: at the joint velocity limits no point of the arm moves more than about 2.5 cm in 10 ms.
 COLLISION_STRIDE = 10
 BASE_GEOMETRY_PREFIX = "panda_link0"  # the base is bolted to the table: not judged by it
+CONTACT_WORST = 2.0  # "worst" of a self-collision (ok iff worst <= 1, so contact fails)
+PENETRATION_SCALE_M = 0.01  # table: 1 cm below the table top reads worst = 2
 
 
 def _tcp_motion(pm: PandaModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -84,10 +86,11 @@ def _vertices(pm: PandaModel) -> list[np.ndarray]:
 def collision_checks(seg: ArmSegment, table_z: float | None, index: int) -> dict[str, dict]:
     """self_collision and table on the collision meshes, every COLLISION_STRIDE rows.
 
-    self_collision: worst 1.0 if any SRDF-enabled pair touches at a checked row, else 0.0
-    (limit 0: no contact); `pair` names the first colliding pair. table: the lowest mesh
-    vertex of every link but the base must stay above table_z (m); worst 1.0 below, else 0.0;
-    `min_z_m` is the lowest vertex height over the checked rows. table_z None skips it.
+    self_collision: worst CONTACT_WORST if any SRDF-enabled pair touches at a checked row, else
+    0.0 (limit 0: no contact); `pair` names the first colliding pair. table: the lowest mesh
+    vertex of every link but the base must stay above table_z (m); worst 0.0 when clear, else
+    1 + penetration / PENETRATION_SCALE_M; `min_z_m` is the lowest vertex height over the checked
+    rows. table_z None skips it.
     """
     pm = load_panda(0.0)
     data, gdata = pm.data()
@@ -108,10 +111,14 @@ def collision_checks(seg: ArmSegment, table_z: float | None, index: int) -> dict
             z = float(np.min(verts[i] @ placement.rotation[2]) + placement.translation[2])
             if z < min_z:
                 min_z, min_at = z, int(k)
-    out = {"self_collision": result(0.0 if hit is None else 1.0, 0.0, index, hit, None, pair=pair)}
+    out = {
+        "self_collision": result(
+            0.0 if hit is None else CONTACT_WORST, 0.0, index, hit, None, pair=pair
+        )
+    }
     if table_z is None:
         out["table"] = result(0.0, None, index, None, None, min_z_m=None, skipped=True)
     else:
-        worst = 1.0 if min_z < table_z else 0.0
+        worst = 0.0 if min_z >= table_z else 1.0 + (table_z - min_z) / PENETRATION_SCALE_M
         out["table"] = result(worst, table_z, index, min_at, None, min_z_m=min_z)
     return out

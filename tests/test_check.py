@@ -1,0 +1,167 @@
+"""The independent checker on hand-built streams that each break exactly one limit."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from privreal.check import check_segment, check_trajectory
+from privreal.robot.limits import load_limits
+from privreal.robot.pinocchio_model import load_panda
+from privreal.trajectory import ArmSegment, Trajectory
+
+PANDA = load_limits("panda")
+FR3 = load_limits("fr3")
+HOME = np.array([0.0, 0.0, 0.0, -1.5708, 0.0, 1.5708, -0.7853])  # rad
+DT = 1e-3
+
+
+def smoothstep7(tau: np.ndarray) -> np.ndarray:
+    """35 t^4 - 84 t^5 + 70 t^6 - 20 t^7: 0 -> 1 with zero velocity, acceleration and jerk at
+    both ends; peak velocity 35/16 (at t = 1/2), for duration 1 and amplitude 1."""
+    return tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
+
+
+def move(joint: int, amplitude: float, duration: float, q0=HOME, hold: int = 5) -> ArmSegment:
+    """Rest-to-rest move of one joint by amplitude (rad) in duration (s), at 1 kHz, plus `hold`
+    at-rest rows; dq and ddq are the backward differences (zero at both ends)."""
+    n = int(round(duration / DT))
+    q = np.repeat(np.asarray(q0, float)[None], n + 1 + hold, axis=0)
+    q[: n + 1, joint] += amplitude * smoothstep7(np.arange(n + 1) / n)
+    q[n + 1 :, joint] += amplitude
+    return _segment(q)
+
+
+def _segment(q: np.ndarray, payload_kg: float = 0.0) -> ArmSegment:
+    dq = np.diff(q, axis=0, prepend=q[:1]) / DT
+    ddq = np.diff(dq, axis=0, prepend=dq[:1]) / DT
+    return ArmSegment(q=q, dq=dq, ddq=ddq, payload_kg=payload_kg)
+
+
+def hold(q, n: int = 50, payload_kg: float = 0.0) -> ArmSegment:
+    return _segment(np.repeat(np.asarray(q, float)[None], n, axis=0), payload_kg)
+
+
+def failed(checks: dict) -> set[str]:
+    return {name for name, res in checks.items() if not res["ok"]}
+
+
+def peak_fd_velocity(seg: ArmSegment, joint: int) -> float:
+    return float(np.max(np.abs(np.diff(seg.q[:, joint])) / DT))
+
+
+def test_smooth_slow_move_passes_everything():
+    checks = check_segment(move(0, 0.5, 2.0), PANDA, table_z=0.0)
+    assert failed(checks) == set()
+    assert 0.0 < checks["velocity"]["worst"] < 1.0
+
+
+def test_velocity_two_percent_over_fails_only_velocity():
+    # Peak velocity of a 2 s move is 35/16 * A / 2; scale A so the backward difference peak is
+    # 1.02 x Panda J1's effective limit 2.129003 rad/s (acc ~3.7 rad/s^2, jerk ~14 rad/s^3).
+    unit = move(0, 1.0, 2.0, q0=HOME - [1.0, 0, 0, 0, 0, 0, 0])
+    amplitude = 1.02 * PANDA.dq_max_effective[0] / peak_fd_velocity(unit, 0)
+    seg = move(0, amplitude, 2.0, q0=HOME - [1.0, 0, 0, 0, 0, 0, 0])
+    checks = check_segment(seg, PANDA, table_z=0.0)
+    assert failed(checks) == {"velocity"}
+    assert checks["velocity"]["worst"] == pytest.approx(1.02, abs=1e-9)
+    assert checks["velocity"]["at"]["joint"] == 0
+    # 2.175 - 1e-3 - 3e-3 * 15 as limits.py computes it (libfranka: 2.129003, 3e-3 * 14.999)
+    assert checks["velocity"]["limit"][0] == pytest.approx(2.129, abs=1e-5)
+
+
+def test_acceleration_two_percent_over_fails_only_acceleration():
+    # 0.3 s move: acceleration peak ~7.5 A / T^2; jerk ~7x acceleration / T stays < 400.
+    unit = move(0, 1.0, 0.3)
+    peak = np.max(np.abs(np.diff(unit.q[:, 0], n=2))) / DT**2
+    seg = move(0, 1.02 * PANDA.ddq_max_effective[0] / peak, 0.3)
+    checks = check_segment(seg, PANDA, table_z=0.0)
+    assert failed(checks) == {"acceleration"}
+    assert checks["acceleration"]["worst"] == pytest.approx(1.02, abs=1e-9)
+
+
+def test_jerk_two_percent_over_fails_only_jerk():
+    # One row of joint 7 (light) pushed by d: backward third differences are d (1, -3, 3, -1)
+    # / dt^3, peak 3 d / dt^3; set it to 1.02 x 9999.999 rad/s^3 (acceleration 2 d/dt^2 = 6.8).
+    q = np.repeat(HOME[None], 40, axis=0)
+    d = 1.02 * PANDA.dddq_max_effective[6] * DT**3 / 3
+    q[20, 6] += d
+    checks = check_segment(_segment(q), PANDA, table_z=0.0)
+    assert failed(checks) == {"jerk"}
+    assert checks["jerk"]["worst"] == pytest.approx(1.02, rel=1e-6)
+    assert checks["jerk"]["at"] == {"segment": 0, "sample": 21, "joint": 6}
+
+
+def test_position_two_percent_over_fails_only_position():
+    q = HOME.copy()
+    half = (PANDA.q_max[0] - PANDA.q_min[0]) / 2
+    q[0] = PANDA.q_max[0] + 0.02 * half  # 1.02 x the half range from the centre (0)
+    checks = check_segment(hold(q), PANDA, table_z=0.0)
+    assert failed(checks) == {"position"}
+    assert checks["position"]["worst"] == pytest.approx(1.02)
+
+
+def test_torque_two_percent_over_fails_only_torque():
+    # Arm stretched forward (TCP at x ~0.79 m, z ~0.27 m): gravity torque is affine in the
+    # payload; pick the payload that loads the worst joint to 1.02 x its limit.
+    q = np.array([0.0, 1.2, 0.0, -0.3, 0.0, 1.5, 0.8])
+    tau = [
+        pin.computeGeneralizedGravity(load_panda(p).model, load_panda(p).model.createData(), q)
+        for p in (0.0, 1.0)
+    ]
+    ratio0, slope = np.abs(tau[0]) / PANDA.tau_max, np.abs(tau[1] - tau[0]) / PANDA.tau_max
+    loaded = slope > 1e-9  # joints the payload's weight acts on
+    payload = float(np.min((1.02 - ratio0[loaded]) / slope[loaded]))
+    checks = check_segment(hold(q, payload_kg=payload), PANDA, table_z=0.0)
+    assert failed(checks) == {"torque"}
+    assert checks["torque"]["worst"] == pytest.approx(1.02, abs=1e-6)
+
+
+def test_gravity_torque_at_srdf_default_pose():
+    pm = load_panda()
+    tau = pin.computeGeneralizedGravity(pm.model, pm.model.createData(), pm.q_default)
+    np.testing.assert_allclose(tau, [0, -3.99, -0.64, 22.02, 0.63, 2.28, 0], atol=0.01)
+
+
+def test_folded_arm_fails_self_collision():
+    # Elbow folded fully (q4 = -3.0), shoulder forward and q3 turned: link 2 meets the hand.
+    checks = check_segment(hold([0, 1.7, 2.8, -3.0, 0, 0.2, 0]), PANDA, table_z=None)
+    assert "self_collision" in failed(checks)
+    assert "panda_link2" in checks["self_collision"]["pair"]
+    assert check_segment(hold(HOME), PANDA, table_z=None)["self_collision"]["ok"]
+
+
+def test_table_above_links_fails_only_table():
+    # At HOME the lowest non-base geometry is link 1's mesh at z = 0.141 m.
+    ok = check_segment(hold(HOME), PANDA, table_z=0.0)["table"]
+    assert ok["ok"] and ok["min_z_m"] == pytest.approx(0.141, abs=2e-3)
+    checks = check_segment(hold(HOME), PANDA, table_z=0.2)
+    assert failed(checks) == {"table"}
+
+
+def test_ending_in_motion_fails_only_at_rest():
+    full = move(0, 0.5, 2.0)
+    seg = _segment(full.q[:1000])  # cut at mid-move: last row moves at ~0.55 rad/s
+    checks = check_segment(seg, PANDA, table_z=0.0)
+    assert failed(checks) == {"at_rest"}
+    assert checks["at_rest"]["at"]["sample"] == 999
+
+
+def test_fr3_elbow_faster_than_1p5_fails_only_elbow():
+    # FR3 elbow limit 1.5 rad/s < its J3 limit 2.619 rad/s: a 1.6 rad/s J3 move.
+    q0 = np.array([0.0, 0.0, -1.0, -1.5708, 0.0, 1.5708, 0.0])
+    unit = move(2, 1.0, 2.0, q0=q0)
+    seg = move(2, 1.6 / peak_fd_velocity(unit, 2), 2.0, q0=q0)
+    checks = check_segment(seg, FR3, table_z=0.0)
+    assert failed(checks) == {"elbow_velocity"}
+    assert not checks["elbow_velocity"]["necessary"]
+    assert checks["elbow_velocity"]["worst"] == pytest.approx(1.6 / 1.5)
+
+
+def test_trajectory_worst_segment_and_start():
+    slow, fast = move(0, 0.2, 2.0), move(0, 0.2, 1.0, q0=HOME + [0.2, 0, 0, 0, 0, 0, 0])
+    traj = Trajectory(id="t", object_pose=(0.5, 0.0, 0.0), start_q=HOME.copy(), steps=[slow, fast])
+    checks = check_trajectory(traj, PANDA, table_z=0.0)
+    assert failed(checks) == set()
+    assert checks["velocity"]["at"]["segment"] == 1
+    traj.start_q = HOME + 1e-6
+    assert failed(check_trajectory(traj, PANDA, table_z=0.0)) == {"start"}
