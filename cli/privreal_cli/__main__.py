@@ -1,0 +1,3 @@
+from privreal_cli.app import main
+
+main()

@@ -1,0 +1,120 @@
+"""`privreal train` / `play` end to end with tiny sizes, resume after a kill, bad input."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+PRIVREAL = [sys.executable, "-m", "privreal_cli"]
+
+
+def run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([*PRIVREAL, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def assert_bad_input(result: subprocess.CompletedProcess) -> None:
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
+    assert "Traceback" not in result.stderr
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("train")
+    result = run("train", "--task", "push-grasp", "--num-envs", "8", "--iterations", "2",
+                 "--eval-interval", "1", "--out", str(out), "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["iterations"] == 2
+    return out
+
+
+def test_train_writes_checkpoint_metrics_config_and_tensorboard(trained):
+    assert (trained / "checkpoint.pt").is_file() and (trained / "config.json").is_file()
+    assert any((trained / "tb").iterdir())
+    with open(trained / "metrics.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["iteration"]) for r in rows] == [0, 1]
+    for column in ("iteration", "env_steps", "mean_reward", "success_rate", "stage", "delta_r",
+                   "alpha", "steps_per_s", "gate_open_fraction", "eval_success_rate"):
+        assert column in rows[0]
+    assert int(rows[1]["env_steps"]) == 2 * 8 * 24
+
+
+def test_play_json(trained):
+    result = run("play", str(trained / "checkpoint.pt"), "--episodes", "2", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert out["episodes"] == 2 and 0.0 <= out["success_rate"] <= 1.0
+    assert "mean_return" in out
+
+
+def test_checkpoint_rebuilds_the_same_env(trained):
+    from privreal.tasks.config import task_config
+    from privreal.train import checkpoint
+
+    ckpt = checkpoint.load(trained / "checkpoint.pt", task="push-grasp")
+    assert checkpoint.task_config_of(ckpt) == task_config("push-grasp")
+    assert ckpt["infos"]["iteration"] == 2 and ckpt["infos"]["seed"] == 0
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["train", "--task", "stack-cups"],
+        ["train", "--curriculum", "sometimes"],
+        ["train", "--num-envs", "0"],
+        ["train", "--iterations", "-1"],
+        ["train", "--out", "/proc/privreal-cannot-write-here"],
+        ["train", "--resume", "/nonexistent/checkpoint.pt"],
+        ["play", "/nonexistent/checkpoint.pt"],
+    ],
+)
+def test_bad_input_is_one_line_exit_2(args, tmp_path):
+    result = run(*args)
+    assert_bad_input(result)
+
+
+def test_corrupt_or_foreign_checkpoints_are_refused(tmp_path, trained):
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"\x00not a checkpoint" * 10)
+    assert_bad_input(run("play", str(garbage)))
+    out = tmp_path / "out"
+    assert_bad_input(run("train", "--resume", str(garbage), "--out", str(out)))
+    assert not out.exists(), "nothing may be written for bad input"
+    other_task = run("train", "--task", "pivot-grasp", "--resume",
+                     str(trained / "checkpoint.pt"), "--out", str(out))
+    assert_bad_input(other_task)
+    assert "push-grasp" in other_task.stderr
+
+
+def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
+    out = tmp_path / "run"
+    args = [*PRIVREAL, "train", "--num-envs", "8", "--iterations", "6", "--out", str(out),
+            "--eval-interval", "100"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        ckpt = out / "checkpoint.pt"
+        if ckpt.exists() and (out / "metrics.csv").read_text().count("\n") >= 3:
+            break
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    result = run("train", "--num-envs", "8", "--iterations", "6", "--out", str(out),
+                 "--eval-interval", "100", "--resume", str(out / "checkpoint.pt"))
+    assert result.returncode == 0, result.stderr
+    with open(out / "metrics.csv") as f:
+        iterations = [int(r["iteration"]) for r in csv.DictReader(f)]
+    assert iterations == list(range(6))
+    from privreal.train import checkpoint
+
+    assert checkpoint.load(out / "checkpoint.pt")["infos"]["iteration"] == 6

@@ -1,0 +1,105 @@
+"""The curriculum steps exactly as Algorithm 1 on a scripted success signal, in every mode."""
+
+import math
+
+import numpy as np
+import pytest
+
+from privreal.curriculum import Curriculum
+from privreal.errors import BadInput
+from privreal.privileges import gate_open
+from privreal.tasks.config import PrivilegeConfig
+
+CFG = PrivilegeConfig(success_window=10)
+
+
+def drive(cur: Curriculum, rate: float, max_updates: int = 200) -> list[tuple]:
+    """Feed windows of episodes with the given success rate until stage 3; record states."""
+    states = [(cur.state.stage, cur.state.delta_r, cur.state.alpha)]
+    for it in range(max_updates):
+        if cur.state.stage == 3:
+            break
+        n_ok = round(rate * CFG.success_window)
+        outcomes = [True] * n_ok + [False] * (CFG.success_window - n_ok)
+        cur.record(outcomes, [cur.state.version] * len(outcomes))
+        if cur.update(it):
+            states.append((cur.state.stage, cur.state.delta_r, cur.state.alpha))
+    return states
+
+
+def test_full_mode_follows_algorithm_1():
+    states = drive(Curriculum("full", CFG), rate=0.8)
+    assert states[:4] == [(1, 0.3, 0.85), (1, 0.2, 0.85), (1, 0.1, 0.85), (2, 0.0, 0.85)]
+    alphas = [a for stage, _, a in states if stage == 2]
+    # alpha_k = 0.85 * 0.9^k while above 0.06: 0.85 * 0.9^25 = 0.0610, then the floor.
+    expected = [0.85 * 0.9**k for k in range(26)]
+    assert alphas == pytest.approx(expected)
+    assert states[-1] == (3, 0.0, 0.06)
+    assert len(states) - 1 == 3 + 26  # promotions: 3 table steps, 26 alpha steps
+
+
+def test_no_stage1_starts_with_force_on_real_table():
+    states = drive(Curriculum("no-stage1", CFG), rate=1.0)
+    assert states[0] == (2, 0.0, 0.85)
+    assert states[-1] == (3, 0.0, 0.06) and len(states) - 1 == 26
+
+
+def test_no_stage2_goes_from_table_straight_to_stage3():
+    states = drive(Curriculum("no-stage2", CFG), rate=1.0)
+    assert [s[:2] for s in states] == [(1, 0.3), (1, 0.2), (1, 0.1), (3, 0.0)]
+
+
+def test_none_is_vanilla_ppo():
+    cur = Curriculum("none", CFG)
+    assert cur.state.stage == 3 and not cur.force_active
+    assert drive(cur, rate=1.0) == [(3, 0.0, 0.06)]
+
+
+def test_rate_must_exceed_threshold_and_window_must_fill():
+    cur = Curriculum("full", CFG)
+    cur.record([True] * 7 + [False] * 3, [0] * 10)  # exactly 70 %: not above
+    assert not cur.update(0)
+    cur = Curriculum("full", CFG)
+    cur.record([True] * 9, [0] * 9)  # window not full yet
+    assert not cur.update(0)
+
+
+def test_one_streak_triggers_one_step_and_old_episodes_do_not_count():
+    cur = Curriculum("full", CFG)
+    cur.record([True] * 30, [0] * 30)
+    assert cur.update(0) and cur.state.delta_r == pytest.approx(0.2)
+    assert not cur.update(1), "the window was cleared by the change"
+    cur.record([True] * 10, [0] * 10)  # episodes that started before the change
+    assert not cur.update(2)
+
+
+def test_state_round_trip():
+    cur = Curriculum("full", CFG)
+    drive(cur, rate=1.0, max_updates=5)
+    cur.record([True] * 4, [cur.state.version] * 4)
+    again = Curriculum.from_state_dict(cur.state_dict(), CFG)
+    assert again.state == cur.state and again.success_rate == cur.success_rate
+
+
+def test_unknown_mode_is_bad_input():
+    with pytest.raises(BadInput):
+        Curriculum("sometimes", CFG)
+
+
+@pytest.mark.parametrize(
+    ("dist_m", "rel_speed", "alpha", "expected"),
+    [
+        (0.05, 0.05, 0.06, True),  # 5 cm < 6 cm and 5 cm/s < 12 cm/s
+        (0.07, 0.05, 0.06, False),  # too far
+        (0.05, 0.13, 0.06, False),  # moving apart too fast
+        (0.80, 1.60, 0.85, True),  # 0.8 < 0.85 m and 1.6 < 1.7 m/s
+        (0.86, 0.00, 0.85, False),
+    ],
+)
+def test_gate_truth_table(dist_m, rel_speed, alpha, expected):
+    p_obj = np.array([[dist_m, 0.0, 0.0]])
+    v_obj = np.array([[0.0, rel_speed, 0.0]])
+    zero = np.zeros((1, 3))
+    got = gate_open(p_obj, zero, v_obj, zero, np.array([alpha]), delta_p_m=1.0, delta_v_mps=2.0)
+    assert bool(got[0]) is expected
+    assert math.isclose(CFG.delta_p_m, 1.0) and math.isclose(CFG.delta_v_mps, 2.0)
