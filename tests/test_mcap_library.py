@@ -252,13 +252,13 @@ def test_segments_must_be_on_the_1ms_grid(tmp_path, monkeypatch):
     import privreal.io.library as library_module
 
     calls = {"n": 0}
-    ros_time = library_module._ros_time
+    sec_nanosec = library_module._sec_nanosec
 
-    def skewed(ns: int) -> dict:
+    def skewed(ns: int) -> tuple[int, int]:
         calls["n"] += 1
-        return ros_time(ns + (calls["n"] == 5))
+        return sec_nanosec(ns + (calls["n"] == 5))
 
-    monkeypatch.setattr(library_module, "_ros_time", skewed)
+    monkeypatch.setattr(library_module, "_sec_nanosec", skewed)
     write_library(tmp_path / "g.mcap", golden.golden_library())
     with pytest.raises(BadInput, match="1 ms grid"):
         read_library(tmp_path / "g.mcap")

@@ -34,10 +34,12 @@ import zstandard
 from mcap.exceptions import McapError
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import MAGIC_SIZE, StreamReader
-from mcap_ros2.decoder import DecoderFactory
-from mcap_ros2.writer import Writer
-from rosbags.typesys import Stores, get_typestore
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
 
+from privreal import __version__
 from privreal.errors import BadInput
 from privreal.io.atomic import atomic_path
 from privreal.trajectory import ARM_DOF, ArmSegment, GripperAction, Library, Step, Trajectory
@@ -58,9 +60,14 @@ def arm_topic(trajectory_id: str) -> str:
 
 
 @cache
+def _typestore() -> Typestore:
+    """rosbags' ROS 2 Humble types (franka_ros2's distribution): definitions and CDR code."""
+    return get_typestore(Stores.ROS2_HUMBLE)
+
+
 def _msgdef(typename: str) -> str:
-    """ROS 2 message definition text (with its dependencies) from rosbags' Humble typestore."""
-    return get_typestore(Stores.ROS2_HUMBLE).generate_msgdef(typename, ros_version=2)[0]
+    """ROS 2 message definition text of typename, with its dependencies."""
+    return _typestore().generate_msgdef(typename, ros_version=2)[0]
 
 
 def write_library(path: Path | str, library: Library) -> None:
@@ -72,23 +79,26 @@ def write_library(path: Path | str, library: Library) -> None:
     _check_writable(library)
     with atomic_path(Path(path)) as tmp, open(tmp, "wb") as f:
         writer = Writer(f)
+        writer.start(profile="ros2", library=f"privreal {__version__}")
         writer.add_metadata("privreal", _sealed({
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
             "provenance": _dumps(library.provenance),
             "trajectory_ids": _dumps([t.id for t in library.trajectories]),
         }))
-        schema = writer.register_msgdef(JOINT_TRAJECTORY, _msgdef(JOINT_TRAJECTORY))
+        schema = writer.register_schema(
+            JOINT_TRAJECTORY, SchemaEncoding.ROS2, _msgdef(JOINT_TRAJECTORY).encode()
+        )
         for traj in library.trajectories:
             writer.add_metadata("privreal/trajectory", _sealed({
                 "id": traj.id, "trajectory": _dumps(_trajectory_doc(traj)),
             }))
+            channel = writer.register_channel(arm_topic(traj.id), MessageEncoding.CDR, schema)
             start_ns = 0
             for k, seg in enumerate(traj.arm_segments):
-                writer.write_message(
-                    arm_topic(traj.id), schema, _segment_msg(seg, start_ns),
-                    log_time=start_ns, sequence=k,
-                )
+                data = _typestore().serialize_cdr(_segment_msg(seg, start_ns), JOINT_TRAJECTORY)
+                writer.add_message(channel, log_time=start_ns, data=bytes(data),
+                                   publish_time=start_ns, sequence=k)
                 start_ns += (len(seg.q) - 1) * TICK_NS
         writer.finish()
 
@@ -154,24 +164,25 @@ def _trajectory_doc(traj: Trajectory) -> dict:
     }
 
 
-def _segment_msg(seg: ArmSegment, start_ns: int) -> dict:
-    q, dq, ddq = (np.asarray(a, dtype=np.float64).tolist() for a in (seg.q, seg.dq, seg.ddq))
+def _segment_msg(seg: ArmSegment, start_ns: int):
+    """The rosbags JointTrajectory message of one segment (one point per 1 ms tick)."""
+    types = _typestore().types
+    point, duration = types["trajectory_msgs/msg/JointTrajectoryPoint"], types[
+        "builtin_interfaces/msg/Duration"]
+    q, dq, ddq = (np.ascontiguousarray(a, dtype=np.float64) for a in (seg.q, seg.dq, seg.ddq))
+    no_effort = np.empty(0)
     points = [
-        {
-            "positions": q[i],
-            "velocities": dq[i],
-            "accelerations": ddq[i],
-            "effort": [],
-            "time_from_start": _ros_time(i * TICK_NS),
-        }
+        point(positions=q[i], velocities=dq[i], accelerations=ddq[i], effort=no_effort,
+              time_from_start=duration(*_sec_nanosec(i * TICK_NS)))
         for i in range(len(q))
     ]
-    header = {"stamp": _ros_time(start_ns), "frame_id": ""}
-    return {"header": header, "joint_names": JOINT_NAMES, "points": points}
+    stamp = types["builtin_interfaces/msg/Time"](*_sec_nanosec(start_ns))
+    header = types["std_msgs/msg/Header"](stamp=stamp, frame_id="")
+    return types[JOINT_TRAJECTORY](header=header, joint_names=JOINT_NAMES, points=points)
 
 
-def _ros_time(ns: int) -> dict:
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+def _sec_nanosec(ns: int) -> tuple[int, int]:
+    return ns // 1_000_000_000, ns % 1_000_000_000
 
 
 def read_library(path: Path | str) -> Library:
@@ -259,14 +270,21 @@ def _reason(exc: Exception) -> str:
 
 
 def _decode_segments(schemas, channels, messages) -> dict[str, list[ArmSegment]]:
-    """topic -> arm segments in sequence order (payload filled in from the trajectory doc)."""
-    factory, by_topic = DecoderFactory(), {}
+    """topic -> arm segments in sequence order (payload filled in from the trajectory doc).
+
+    Messages are decoded with the definition stored in the file (rosbags' generated CDR code).
+    """
+    by_topic = {}
+    typestore = get_typestore(Stores.EMPTY)
+    for schema in schemas.values():
+        if schema.name != JOINT_TRAJECTORY or schema.encoding != SchemaEncoding.ROS2:
+            raise ValueError(f"unexpected message type {schema.name} ({schema.encoding})")
+        typestore.register(get_types_from_msg(schema.data.decode(), schema.name))
     for msg in messages:
         channel = channels[msg.channel_id]
-        schema = schemas[channel.schema_id]
-        if schema.name != JOINT_TRAJECTORY:
-            raise ValueError(f"unexpected message type {schema.name} on {channel.topic}")
-        decoded = factory.decoder_for(channel.message_encoding, schema)(msg.data)
+        if channel.message_encoding != MessageEncoding.CDR or channel.schema_id not in schemas:
+            raise ValueError(f"unexpected encoding of {channel.topic}")
+        decoded = typestore.deserialize_cdr(msg.data, JOINT_TRAJECTORY)
         by_topic.setdefault(channel.topic, []).append((msg.sequence, _segment(decoded)))
     return {topic: [s for _, s in sorted(segs, key=lambda x: x[0])]
             for topic, segs in by_topic.items()}
@@ -280,9 +298,11 @@ def _segment(msg) -> ArmSegment:
         if t.sec * 1_000_000_000 + t.nanosec != i * TICK_NS:
             raise ValueError(f"point {i} is not on the 1 ms grid")
     arrays = [
-        np.array([getattr(p, name) for p in msg.points], dtype=np.float64).reshape(-1, ARM_DOF)
+        np.array([getattr(p, name) for p in msg.points], dtype=np.float64)
         for name in ("positions", "velocities", "accelerations")
     ]
+    if any(a.ndim != 2 or a.shape[1] != ARM_DOF for a in arrays):
+        raise ValueError("points must hold 7 positions, velocities and accelerations")
     return ArmSegment(q=arrays[0], dq=arrays[1], ddq=arrays[2])
 
 
