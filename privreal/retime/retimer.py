@@ -21,6 +21,7 @@ ENVELOPE_PAD_RAD = 0.01  # position padding when bounding FR3 velocity limits ov
 # headroom lets each ruckig segment catch up what the jerk limit costs it (at a velocity limit
 # a position deficit could never be recovered and ruckig would take a long detour).
 TOPPRA_VELOCITY_SHARE = 0.997
+ROUNDING_MARGIN = 1e-6  # ruckig's limits are met to ~1e-10 relative: keep below them at safety 1
 DEVIATION_STRIDE = 5  # path deviation is measured every 5 ms (toppra evaluation is slow)
 TOPPRA_ACCELERATION_SHARE = 0.98
 
@@ -135,8 +136,8 @@ def retime(
     if len(path_wp) == 2:
         path_wp = np.vstack([path_wp[0], path_wp.mean(axis=0), path_wp[1]])
     bounds = _Bounds(limits, safety)
-    a_max = safety * limits.ddq_max_effective
-    j_max = safety * limits.dddq_max_effective
+    a_max = safety * (1 - ROUNDING_MARGIN) * limits.ddq_max_effective
+    j_max = safety * (1 - ROUNDING_MARGIN) * limits.dddq_max_effective
     if gridpoints is None:
         gridpoints = int(np.clip(10 * (len(path_wp) - 1), 500, 1000))
     if limits.velocity_model is None:

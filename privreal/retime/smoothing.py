@@ -17,7 +17,9 @@ def _low_pass(q: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
     b, a = butter(FILTER_ORDER, cutoff_hz / nyquist)
     y = filtfilt(b, a, q, axis=0, padtype="odd")
     u = np.linspace(0.0, 1.0, len(q))[:, None]
-    return y + (q[0] - y[0]) * (1 - u) + (q[-1] - y[-1]) * u
+    y += (q[0] - y[0]) * (1 - u) + (q[-1] - y[-1]) * u
+    y[[0, -1]] = q[[0, -1]]  # exact, not merely to rounding
+    return y
 
 
 def _douglas_peucker(q: np.ndarray, tolerance: float) -> np.ndarray:
