@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from libfranka_ref import limit_with
 
 from privreal.errors import BadInput, CheckFailed
 from privreal.io.franka_csv import CSV_HEADER, export_franka_csv
@@ -164,3 +165,13 @@ def test_fr3_export_names_its_limits(traj, tmp_path):
     paths = export(traj, tmp_path / "out", limits=fr3)
     plan = json.loads(paths[0].read_text())
     assert plan["robot"] == "fr3" and plan["limits"]["ddq_max"] == fr3.ddq_max.tolist()
+
+
+@pytest.mark.parametrize("robot", ["panda", "fr3"])
+def test_exported_csvs_pass_libfranka_limitrate_unchanged(traj, tmp_path, robot):
+    """The acceptance test of the format: libfranka's own rate limiter leaves every exported
+    stream (read back from the CSV text) as it is."""
+    limits = load_limits(robot)
+    for path in export(traj, tmp_path / "out", limits=limits)[1:]:
+        q = np.loadtxt(path, delimiter=",", skiprows=1)[:, 1:8]
+        assert np.max(np.abs(limit_with(q, limits) - q)) <= 1e-9
