@@ -61,8 +61,17 @@ def _shim() -> ctypes.CDLL:
         src.write_text(SHIM)
         tmp = out.with_suffix(".tmp.so")
         subprocess.run(
-            ["g++", "-O2", "-shared", "-fPIC", str(src), str(lib), f"-Wl,-rpath,{libdir}",
-             "-o", str(tmp)],
+            [
+                "g++",
+                "-O2",
+                "-shared",
+                "-fPIC",
+                str(src),
+                str(lib),
+                f"-Wl,-rpath,{libdir}",
+                "-o",
+                str(tmp),
+            ],
             check=True,
         )
         tmp.replace(out)
