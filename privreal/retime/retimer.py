@@ -23,7 +23,7 @@ ENVELOPE_PAD_RAD = 0.01  # position padding when bounding FR3 velocity limits ov
 TOPPRA_VELOCITY_SHARE = 0.997
 ROUNDING_MARGIN = 1e-6  # ruckig's limits are met to ~1e-10 relative: keep below them at safety 1
 DEVIATION_STRIDE = 5  # path deviation is measured every 5 ms (toppra evaluation is slow)
-TOPPRA_ACCELERATION_SHARE = 0.98
+TOPPRA_ACCELERATION_SHARE = 0.99
 
 
 @dataclasses.dataclass
