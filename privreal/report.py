@@ -1,8 +1,11 @@
 """Validation of a trajectory library from the file alone: the report, its table, its plot.
 
 A report is the JSON of `privreal validate --json`: {"ok", "robot", "trajectories": [{"id",
-"ok", "checks": name -> {"ok", "worst", "limit", ...}, "replay_success_rate"?}]}, where
-"worst" is the fraction of the limit used (0.93 = 93 %; ok iff <= 1).
+"ok", "checks": name -> {"ok", "worst", "limit", "necessary", ...}, "replay_success_rate"?}]},
+where "worst" is the fraction of the limit used (0.93 = 93 %; ok iff <= 1). A trajectory is ok
+iff every hard ("necessary": violating it stops the robot or hits something) check is ok;
+recommended checks (necessary False: torque, Cartesian speeds) over their limit are reported,
+not judged. A check result without "necessary" counts as hard.
 """
 
 from collections.abc import Callable
@@ -16,21 +19,27 @@ from privreal.io.atomic import atomic_path
 from privreal.robot.limits import RobotLimits
 from privreal.trajectory import CONTROL_DT, Library, Trajectory
 
-FAIL_MARK = "*"
+FAIL_MARK = "*"  # over a hard limit: the trajectory fails
+WARN_MARK = "!"  # over a recommended limit: reported only
 
 
 def run_checks(traj: Trajectory, limits: RobotLimits, provenance: dict) -> dict[str, dict]:
     """Every check of privreal.check on `traj`; the table height comes from the provenance
-    ("table_z", m, in the robot base frame; None skips the table check)."""
-    return check.check_trajectory(traj, limits, provenance.get("table_z"))
+    ("table_z_m", m, in the robot base frame, as distill writes it; absent: no table check)."""
+    return check.check_trajectory(traj, limits, provenance.get("table_z_m"))
 
 
-def failing_summary(checks: dict[str, dict]) -> str:
-    """'velocity 1.07 of limit, jerk 1.20 of limit' for the failing checks, '' if none."""
+def is_hard(result: dict) -> bool:
+    return result.get("necessary", True)
+
+
+def failing_summary(checks: dict[str, dict], hard: bool = True) -> str:
+    """'velocity 1.07 of limit, jerk 1.20 of limit' for the hard (or, with hard=False, the
+    recommended) checks over their limit; '' if none."""
     return ", ".join(
         f"{name} {_fraction(result['worst'])} of limit"
         for name, result in checks.items()
-        if not result["ok"]
+        if not result["ok"] and is_hard(result) == hard
     )
 
 
@@ -44,7 +53,8 @@ def validate_library(
     rows = []
     for traj in library.trajectories:
         checks = run_checks(traj, limits, library.provenance)
-        row = {"id": traj.id, "ok": all(c["ok"] for c in checks.values()), "checks": checks}
+        ok = all(c["ok"] for c in checks.values() if is_hard(c))
+        row = {"id": traj.id, "ok": ok, "checks": checks}
         if replay is not None:
             row["replay_success_rate"] = replay(traj)
         rows.append(row)
@@ -53,7 +63,8 @@ def validate_library(
 
 def format_table(report: dict) -> str:
     """One row per trajectory, one column per check (names wrapped at '_' onto two header
-    lines), cells the worst fraction of the limit, failing ones marked '*'."""
+    lines), cells the worst fraction of the limit; over a hard limit marked '*', over a
+    recommended one '!'."""
     names = list(dict.fromkeys(n for r in report["trajectories"] for n in r["checks"]))
     replay = any("replay_success_rate" in r for r in report["trajectories"])
     titles = ["trajectory", "ok", *names] + (["replay"] if replay else [])
@@ -63,7 +74,7 @@ def format_table(report: dict) -> str:
         cells = [r["id"], "yes" if r["ok"] else "FAIL"]
         for name in names:
             c = r["checks"].get(name)
-            mark = "" if c is None or c["ok"] else FAIL_MARK
+            mark = "" if c is None or c["ok"] else FAIL_MARK if is_hard(c) else WARN_MARK
             cells.append("-" if c is None else _fraction(c["worst"]) + mark)
         if replay:
             rate = r.get("replay_success_rate")
@@ -74,8 +85,9 @@ def format_table(report: dict) -> str:
         "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
         for row in rows
     ]
-    verdict = "all trajectories pass" if report["ok"] else f"{FAIL_MARK} over the limit"
-    lines.append(f"({report['robot']} limits; cells: worst fraction of the limit; {verdict})")
+    verdict = "all trajectories pass" if report["ok"] else "FAIL: over a hard limit"
+    lines.append(f"({report['robot']} limits; cells: worst fraction of the limit; "
+                 f"{FAIL_MARK} hard limit, {WARN_MARK} recommended limit; {verdict})")
     return "\n".join(line for line in lines if line)
 
 

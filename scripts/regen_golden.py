@@ -50,6 +50,7 @@ def golden_provenance() -> dict:
         "randomization": {},
         "robot": "panda",
         "limits": load_limits("panda").to_dict(),
+        "table_z_m": 0.0,  # the table check runs on the golden export too
     }
 
 

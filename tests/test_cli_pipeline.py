@@ -52,9 +52,14 @@ def libs(tmp_path_factory) -> dict[str, Path]:
     fast = golden.golden_library().trajectories[0]
     fast.id, fast.replay_success_rate = "fast_002", 1.0
     fast.steps[0] = compressed(fast.steps[0], 4)
-    paths = {"good": folder / "good.mcap", "mixed": folder / "mixed.mcap"}
+    heavy = golden.golden_library().trajectories[0]
+    heavy.id = "heavy_003"
+    heavy.steps[2].payload_kg = 20.0  # torque over its (recommended) limit; kinematics fine
+    paths = {"good": folder / "good.mcap", "mixed": folder / "mixed.mcap",
+             "heavy": folder / "heavy.mcap"}
     write_library(paths["good"], Library([good, slow], base.provenance))
     write_library(paths["mixed"], Library([good, slow, fast], base.provenance))
+    write_library(paths["heavy"], Library([heavy], base.provenance))
     return paths
 
 
@@ -89,6 +94,20 @@ def test_validate_table_marks_failures(libs):
     assert result.exit_code == 1
     fast_row = next(line for line in result.stdout.splitlines() if line.startswith("fast_002"))
     assert "FAIL" in fast_row and "*" in fast_row
+
+
+def test_recommended_limits_are_reported_not_judged(libs, tmp_path):
+    """Torque is a recommended limit (Franka's own controller shapes the torque): over it,
+    validate still passes with the cell marked '!', and export warns but writes."""
+    result = invoke("validate", libs["heavy"], "--json")
+    assert result.exit_code == 0
+    checks = json.loads(result.stdout)["trajectories"][0]["checks"]
+    assert checks["torque"]["ok"] is False and checks["torque"]["necessary"] is False
+    table = invoke("validate", libs["heavy"]).stdout
+    assert "!" in next(line for line in table.splitlines() if line.startswith("heavy_003"))
+    result = invoke("export", libs["heavy"], "--format", "franka-csv", "--out", tmp_path / "o")
+    assert result.exit_code == 0 and "warning: over recommended limits" in result.stderr
+    assert (tmp_path / "o" / "segment_001.csv").exists()
 
 
 def test_export_default_is_the_most_robust_and_refuses_failures(libs, tmp_path):

@@ -4,6 +4,7 @@ Each command parses its options and calls privreal; heavy imports happen inside 
 so that `privreal --help` stays fast. Option values are checked here to give one-line errors.
 """
 
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -114,6 +115,7 @@ def export(
         raise BadInput(f"unknown --format {fmt!r}; choose one of {', '.join(EXPORT_FORMATS)}")
     from privreal.io.franka_csv import export_franka_csv
     from privreal.io.library import read_library
+    from privreal.report import failing_summary
 
     library = read_library(file)
     if not library.trajectories:
@@ -122,6 +124,9 @@ def export(
     traj = library.get(trajectory) if trajectory is not None else library.most_robust()
     paths = export_franka_csv(traj, limits, out, library.provenance)
     log(f"exported {traj.id} for the {limits.name} to {out} ({len(paths)} files)")
+    over = failing_summary(json.loads(paths[0].read_text())["checks"], hard=False)
+    if over:
+        log(f"warning: over recommended limits (reported, not refused): {over}")
     if json_out:
         emit_json({"ok": True, "trajectory": traj.id, "robot": limits.name, "out": str(out),
                    "files": [str(p) for p in paths]})

@@ -11,7 +11,7 @@ Layout of the output folder (see docs of the CLI `privreal export`):
 The folder appears whole or not at all: files go into a hidden temporary folder beside it,
 which is then renamed. An existing --out must be empty or hold a previous privreal export
 (plan.json and segment_NNN.csv only), which is replaced; anything else is refused, so an
-export never deletes files it did not write. Trajectories failing any check are refused.
+export never deletes files it did not write. Trajectories failing a hard check are refused.
 """
 
 import json
@@ -42,16 +42,16 @@ def export_franka_csv(
 ) -> list[Path]:
     """Check `traj` against `limits`, then write the export folder `out_dir` atomically.
 
-    Every check of privreal.check must pass (among them: segments start at start_q, chain,
-    and start and end at rest). Returns the written paths (plan.json first, then the CSVs in
-    step order). Raises CheckFailed (nothing written) if a check fails; BadInput if out_dir
-    is unusable.
+    Every hard check of privreal.check must pass (among them: segments start at start_q,
+    chain, and start and end at rest); all results, recommended ones too, go into plan.json.
+    Returns the written paths (plan.json first, then the CSVs in step order). Raises
+    CheckFailed (nothing written) if a hard check fails; BadInput if out_dir is unusable.
     """
     out_dir = Path(out_dir)
     if not traj.arm_segments:
         raise CheckFailed(f"trajectory {traj.id} has no arm segment; nothing exported")
     checks = run_checks(traj, limits, provenance)
-    problem = failing_summary(checks)
+    problem = failing_summary(checks)  # hard checks only: recommended ones are in plan.json
     if problem:
         raise CheckFailed(
             f"trajectory {traj.id} fails its checks for the {limits.name} ({problem}); "
