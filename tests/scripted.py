@@ -35,11 +35,12 @@ def pick_and_lift(obs: np.ndarray) -> np.ndarray:
     tcp, obj, goal = obs[:, S["tcp_pos"]], obs[:, S["obj_pos"]], obs[:, S["goal"]]
     fingers = obs[:, S["finger_q"]].mean(axis=1)
     centred = np.linalg.norm((tcp - obj)[:, :2], axis=1) < 0.01
-    at_grasp = centred & (np.abs(tcp[:, 2] - obj[:, 2]) < 0.01)
+    at_grasp = centred & (np.abs(tcp[:, 2] - obj[:, 2] - 0.012) < 0.01)
     closing = at_grasp | (fingers < 0.035)
     holding = fingers < 0.026
     above = obj + np.array([0.0, 0.0, 0.08])
-    target = np.where(centred[:, None], obj, above)
+    grasp_point = obj + np.array([0.0, 0.0, 0.012])  # keeps the finger tips off the table
+    target = np.where(centred[:, None], grasp_point, above)
     target = np.where(holding[:, None], goal, target)
     action = np.zeros((len(obs), 9))
     move = np.clip((target - tcp) / 0.03, -1.0, 1.0)

@@ -24,12 +24,67 @@ RobotOpt = Annotated[
 
 def register(app: typer.Typer) -> None:
     """Add this area's commands to the app."""
-    # distill: added here by the distill issue.
+    app.command("distill")(distill)
     app.command("validate")(validate)
     app.command("export")(export)
 
 
 # --- distill ----------------------------------------------------------------------------
+
+
+@command
+def distill(
+    checkpoint: Annotated[Path, typer.Argument(help="checkpoint.pt made by privreal train.")],
+    episodes: Annotated[int, typer.Option(help="Rollouts to run.")] = 256,
+    seed: Annotated[int, typer.Option(help="Seeds the rollouts' randomization.")] = 0,
+    out: Annotated[Path, typer.Option(help="Trajectory library to write.")] = Path("traj.mcap"),
+    object_pose: Annotated[
+        str | None,
+        typer.Option(help="x,y,yaw (m, m, rad): centre the object-pose randomization here."),
+    ] = None,
+    robot: Annotated[str, typer.Option(help="Target robot: panda or fr3.")] = "panda",
+    randomize: Annotated[str, typer.Option(help="Randomization: none, default, strong.")] = (
+        "default"),
+    start_q: Annotated[
+        str | None, typer.Option(help="q1,...,q7 (rad) the first segment starts from.")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Roll out a policy without privileges, keep what succeeds, and write a trajectory
+    library whose every segment the real robot can execute. Exit 1 when nothing succeeds."""
+    import dataclasses
+
+    from privreal.distill.pipeline import DistillConfig
+    from privreal.distill.pipeline import distill as run_distill
+    from privreal.robot.limits import load_limits
+    from privreal.tasks.config import RANDOMIZATION_LEVELS
+    from privreal.train import checkpoint as ckpt_io
+    from privreal_cli.common import parse_floats
+
+    if episodes <= 0:
+        raise BadInput(f"--episodes must be positive, got {episodes}")
+    if randomize not in RANDOMIZATION_LEVELS:
+        raise BadInput(f"--randomize must be one of {', '.join(RANDOMIZATION_LEVELS)}")
+    load_limits(robot)
+    q0 = None if start_q is None else parse_floats(start_q, 7, "--start-q")
+    ckpt = ckpt_io.load(checkpoint)
+    cfg = ckpt_io.task_config_of(ckpt)
+    rnd = dataclasses.replace(cfg.randomization, level=randomize)
+    if object_pose is not None:
+        rnd = dataclasses.replace(rnd, object_pose_center=tuple(
+            parse_floats(object_pose, 3, "--object-pose")))
+    cfg = cfg.replace(randomization=rnd)
+    provenance = {"checkpoint": str(checkpoint), "checkpoint_sha256": ckpt_io.sha256(checkpoint),
+                  "checkpoint_iteration": ckpt["infos"]["iteration"],
+                  "training_seed": ckpt["infos"]["seed"]}
+    summary = run_distill(ckpt_io.policy_from_checkpoint(ckpt), cfg,
+                          DistillConfig(episodes=episodes, seed=seed, robot=robot), out,
+                          start_q=q0, provenance=provenance)
+    if json_out:
+        emit_json(summary)
+    else:
+        log(f"{summary['successes']} of {summary['rollouts']} rollouts succeeded; wrote "
+            f"{summary['trajectories']} trajectories to {out}")
 
 
 # --- validate ---------------------------------------------------------------------------

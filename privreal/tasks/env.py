@@ -123,7 +123,12 @@ class BoxEnv:
         self.tcp_prev = np.zeros((n, 3))
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
-        self.substep_qpos: np.ndarray | None = None  # (N, substeps, 9) when recording
+        # When recording, the last step before any reset: arm+finger positions at every
+        # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3).
+        self.substep_qpos: np.ndarray | None = None
+        self.step_finger_target: np.ndarray | None = None
+        self.step_tcp_pos: np.ndarray | None = None
+        self.step_object_pos: np.ndarray | None = None
         self.reset(np.arange(n))
 
     # ----------------------------------------------------------------- privileges
@@ -208,6 +213,59 @@ class BoxEnv:
                 "actuator_gain_scale": gain_scale[row].tolist(),
                 "initial_arm_q": arm[row].tolist(),
             }
+
+    # ----------------------------------------------------------------- direct control
+    def place(self, ids: np.ndarray, arm_q: np.ndarray, object_pose: np.ndarray,
+              mass_kg: np.ndarray | None = None, friction_scale: np.ndarray | None = None,
+              goal: np.ndarray | None = None, half_size: np.ndarray | None = None) -> None:
+        """Reset `ids` to a given arm configuration (n, 7) rad and object pose (n, 3) as
+        (x m, y m, yaw rad), with optional object mass (n,) kg, friction scale (n,), goal
+        (n, 3) m and box half extents (n, 3) m."""
+        ids = np.asarray(ids, dtype=int)
+        self.reset(ids)
+        n = len(ids)
+        if half_size is not None:
+            g = self._obj_geom
+            self._geom_size[ids, g] = half_size
+            self._geom_rbound[ids, g] = np.linalg.norm(half_size, axis=1)
+            self._geom_aabb[ids, g, 3:] = half_size
+            self.half_size[ids] = half_size
+        q = self._qpos[ids]
+        q[:, self._arm_qadr] = arm_q
+        o = self._obj_qadr
+        q[:, o:o + 2] = object_pose[:, :2]
+        q[:, o + 2] = TABLE_TOP_Z + self.half_size[ids, 2]
+        yaw = object_pose[:, 2]
+        q[:, o + 3:o + 7] = np.stack(
+            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1)
+        self._qpos[ids] = q
+        self._ctrl[ids, :7] = arm_q
+        if mass_kg is not None:
+            self._body_mass[ids, self._obj_body] = mass_kg
+            self._body_inertia[ids, self._obj_body] = (
+                self._nominal["inertia"] * (mass_kg / self._nominal["mass"])[:, None])
+        if friction_scale is not None:
+            self._geom_friction[ids, self._obj_geom] = (
+                self._nominal["friction"] * friction_scale[:, None])
+        if goal is not None:
+            self.goal[ids] = goal
+        self.batch.set_const(ids)
+        self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
+
+    def physics_step(self, arm_targets: np.ndarray, finger_target: np.ndarray) -> None:
+        """One physics step (no policy, no privileges) with joint targets (N, 7) rad and
+        per-finger opening targets (N,) m: open-loop replay of a joint stream."""
+        self._ctrl[:, :7] = arm_targets
+        self._ctrl[:, 7] = finger_target
+        self.batch.step(nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+
+    def success(self) -> np.ndarray:
+        """(N,) bool: physically valid success in the current state."""
+        return self._success()
+
+    def finger_q(self) -> np.ndarray:
+        """(N, 2) m."""
+        return self._qpos[:, self._finger_qadr]
 
     # ----------------------------------------------------------------- state
     def arm_q(self) -> np.ndarray:
@@ -298,6 +356,7 @@ class BoxEnv:
         if self.record:
             rec = self.batch.rollout(cfg.control.substeps, record=("qpos",))
             self.substep_qpos = rec["qpos"][:, :, :9].copy()
+            self.step_finger_target = self.finger_target.copy()
             self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
         else:
             self.batch.step(nstep=cfg.control.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
@@ -320,6 +379,9 @@ class BoxEnv:
                              self._sensor_adr["robot_table"] + 4]
         table_force = np.linalg.norm(force, axis=1)
         finished_versions = self.version.copy()
+        if self.record:
+            self.step_tcp_pos = self.tcp_pos().copy()
+            self.step_object_pos = self.object_pos().copy()
 
         obs, critic = self.observe()  # terminal observation, before reset
         done = np.flatnonzero(terminated | truncated)

@@ -1,0 +1,1 @@
+"""Distillation: rollouts -> filter -> segment -> smooth/retime -> check -> replay -> library."""

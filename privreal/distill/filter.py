@@ -1,0 +1,33 @@
+"""Keep the rollouts worth exporting, and say why the others were dropped."""
+
+import dataclasses
+from collections import Counter
+
+import numpy as np
+
+from privreal.distill.rollout import Rollout
+
+
+@dataclasses.dataclass(frozen=True)
+class FilterConfig:
+    """Bounds a kept rollout respects (SI units)."""
+
+    max_table_force_n: float = 5.0  # robot <-> table: any real push on the table is rejected
+    workspace_min_m: tuple[float, float, float] = (0.15, -0.6, -0.05)  # TCP box, base frame
+    workspace_max_m: tuple[float, float, float] = (0.9, 0.6, 0.8)
+
+
+def filter_rollouts(rollouts: list[Rollout], cfg: FilterConfig) -> tuple[list[Rollout], dict]:
+    """Successful rollouts within the bounds, and {reason: count} for the dropped ones."""
+    kept, reasons = [], Counter()
+    lo, hi = np.array(cfg.workspace_min_m), np.array(cfg.workspace_max_m)
+    for r in rollouts:
+        if not r.success:
+            reasons["not_successful"] += 1
+        elif r.max_table_force_n > cfg.max_table_force_n:
+            reasons["table_contact"] += 1
+        elif (r.tcp < lo).any() or (r.tcp > hi).any():
+            reasons["left_workspace"] += 1
+        else:
+            kept.append(r)
+    return kept, dict(reasons)

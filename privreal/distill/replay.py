@@ -1,0 +1,61 @@
+"""Open-loop replay of a distilled trajectory in MuJoCo, nominal and perturbed.
+
+The 1 kHz arm stream drives the position actuators (sampled at the 5 ms physics step);
+gripper actions move the finger targets at the gripper's speed, a grasp squeezing with its
+force. Perturbations of the object: pose +-5 mm / +-2 deg, friction and mass x U(0.9, 1.1).
+"""
+
+import hashlib
+
+import numpy as np
+
+from privreal.tasks.config import from_dict
+from privreal.tasks.env import BoxEnv
+from privreal.trajectory import ArmSegment, GripperAction, Trajectory
+
+SETTLE_S = 0.3  # hold after each gripper action
+
+
+def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8) -> float:
+    """Fraction of 1 + perturbations replays that end in a valid success."""
+    base = from_dict(provenance["task_config"])
+    cfg = base.replace(randomization=base.randomization.__class__(level="none"))
+    n = 1 + perturbations
+    env = BoxEnv(cfg, n, seed=0, nthread=2)
+    seed = int.from_bytes(hashlib.sha256(traj.id.encode()).digest()[:4], "little")
+    rng = np.random.default_rng(seed)
+    info = traj.info
+    pose = np.tile(np.asarray(traj.object_pose, dtype=float), (n, 1))
+    mass = np.full(n, info["randomization"]["object_mass_kg"])
+    friction = np.full(n, info["randomization"]["friction_scale"])
+    pose[1:, :2] += rng.uniform(-0.005, 0.005, size=(perturbations, 2))
+    pose[1:, 2] += np.deg2rad(rng.uniform(-2.0, 2.0, size=perturbations))
+    mass[1:] *= rng.uniform(0.9, 1.1, size=perturbations)
+    friction[1:] *= rng.uniform(0.9, 1.1, size=perturbations)
+    half = np.tile(info["randomization"]["object_half_size_m"], (n, 1))
+    env.place(np.arange(n), np.tile(traj.start_q, (n, 1)), pose, mass, friction,
+              goal=np.tile(info["goal"], (n, 1)), half_size=half)
+    dt = cfg.scene.timestep_s
+    stride = int(round(dt / 1e-3))
+    finger = np.full(n, 0.04)
+    arm = np.tile(traj.start_q, (n, 1))
+    for step in traj.steps:
+        if isinstance(step, ArmSegment):
+            for k in range(0, len(step.q), stride):
+                arm = np.tile(step.q[k], (n, 1))
+                env.physics_step(arm, finger)
+            arm = np.tile(step.q[-1], (n, 1))
+            env.physics_step(arm, finger)
+        elif isinstance(step, GripperAction):
+            target = step.width_m / 2
+            if step.action == "grasp":
+                target -= step.force_n / cfg.scene.finger_kp
+            start = finger.copy()
+            duration = abs(step.width_m / 2 - float(start[0])) / (step.speed_mps / 2)
+            steps = max(1, int(np.ceil(duration / dt)))
+            for k in range(1, steps + 1):
+                finger = start + (target - start) * k / steps
+                env.physics_step(arm, finger)
+            for _ in range(int(SETTLE_S / dt)):
+                env.physics_step(arm, finger)
+    return float(np.mean(env.success()))
