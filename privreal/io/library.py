@@ -2,7 +2,8 @@
 
 Layout (every message is CDR, so rosbags' AnyReader and Foxglove read the file as a ROS 2 bag):
 - metadata record "privreal": {"format": "privreal-trajectory-library", "format_version": "1",
-  "provenance": JSON} (privreal version, checkpoint sha256, seed, randomization, robot, limits).
+  "provenance": JSON (privreal version, checkpoint sha256, seed, randomization, robot, limits,
+  table_z_m), "trajectory_ids": JSON list, "crc32"}.
 - one metadata record "privreal/trajectory" per trajectory, in file order: {"id": id,
   "trajectory": JSON} with object_pose, start_q, checks, replay_success_rate, info and the
   ordered steps; a gripper step is stored whole, an arm step as {"type": "arm",
@@ -11,6 +12,9 @@ Layout (every message is CDR, so rosbags' AnyReader and Foxglove read the file a
   k; joints panda_joint1..7; one point per 1 ms tick with positions, velocities,
   accelerations and time_from_start). log_time and header.stamp are the segment's start on
   the trajectory's own clock (arm segments back to back from 0), so tools plot it in order.
+  No sensor_msgs/JointState per tick: measured on 10 trajectories x 3 segments x 5 s, it
+  would add 19 MB to the 22 MB file and 7 s to the 2 s write, for data JointTrajectory
+  already holds (franka_ros2 consumes JointTrajectory).
 
 Floats round-trip bit-exactly: arrays as CDR float64, everything else as JSON (Python writes
 the shortest repr that reads back to the same double). checks and info must be JSON values.
@@ -76,7 +80,7 @@ def write_library(path: Path | str, library: Library) -> None:
     Trajectory ids must be unique and match [A-Za-z][A-Za-z0-9_]* (they name ROS topics).
     Raises BadInput when the folder cannot be written, ValueError on a malformed library.
     """
-    _check_writable(library)
+    _check_library(library)
     with atomic_path(Path(path)) as tmp, open(tmp, "wb") as f:
         writer = Writer(f)
         writer.start(profile="ros2", library=f"privreal {__version__}")
@@ -103,7 +107,7 @@ def write_library(path: Path | str, library: Library) -> None:
         writer.finish()
 
 
-def _check_writable(library: Library) -> None:
+def _check_library(library: Library) -> None:
     ids = [t.id for t in library.trajectories]
     if len(set(ids)) != len(ids):
         raise ValueError(f"trajectory ids must be unique, got {ids}")
@@ -186,7 +190,8 @@ def _sec_nanosec(ns: int) -> tuple[int, int]:
 
 
 def read_library(path: Path | str) -> Library:
-    """Read a library written by write_library; raise BadInput (one line) on any defect."""
+    """Read a library written by write_library; raise BadInput (one line) on any defect:
+    missing, empty, truncated or corrupt file, or an MCAP without privreal metadata."""
     path = Path(path)
     data = _read_bytes(path)
     metadata, schemas, channels, messages = _read_records(path, data)
