@@ -173,6 +173,24 @@ def test_replay_needs_the_distill_replayer(libs):
     assert result.exit_code == 2 and "replay is not available" in result.stderr
 
 
+def test_replay_is_reported_per_trajectory(libs, monkeypatch):
+    replay = pytest.importorskip("privreal.distill.replay")
+    calls = []
+
+    def fake_replay(traj, provenance):
+        calls.append((traj.id, provenance["robot"]))
+        return 0.75
+
+    monkeypatch.setattr(replay, "replay_trajectory", fake_replay)
+    result = invoke("validate", libs["good"], "--replay", "--json")
+    assert result.exit_code == 0, result.stderr
+    rows = json.loads(result.stdout)["trajectories"]
+    assert [r["replay_success_rate"] for r in rows] == [0.75, 0.75]
+    assert calls == [("golden_000", "panda"), ("slow_001", "panda")]
+    table = invoke("validate", libs["good"], "--replay").stdout
+    assert "replay" in table.splitlines()[1] and "0.75" in table
+
+
 @pytest.fixture(scope="module")
 def bad(tmp_path_factory, libs) -> dict[str, Path]:
     return bad_files(libs["good"], tmp_path_factory.mktemp("bad"))
