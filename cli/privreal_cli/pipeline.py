@@ -105,7 +105,7 @@ def validate(
 ) -> None:
     """Re-run every check on a trajectory library from the file alone.
 
-    Exit 0 if every trajectory passes, 1 if one fails, 2 on bad input.
+    Exit 0 if every trajectory passes its hard checks, 1 if one fails, 2 on bad input.
     """
     from privreal.io.library import read_library
     from privreal.report import format_table, plot_trajectory, validate_library
@@ -164,7 +164,8 @@ def export(
 ) -> None:
     """Export one trajectory for a real Franka: plan.json and one CSV per arm segment.
 
-    Refuses (exit 1, nothing written) a trajectory that fails any check for the robot.
+    Refuses (exit 1, nothing written) a trajectory that fails a hard check for the robot;
+    recommended limits (torque, Cartesian speeds) over their limit give a warning.
     """
     if fmt not in EXPORT_FORMATS:
         raise BadInput(f"unknown --format {fmt!r}; choose one of {', '.join(EXPORT_FORMATS)}")
