@@ -1,0 +1,104 @@
+"""distill end to end through the real pipeline, driven by a scripted policy fixture:
+rollouts in MuJoCo, filter, segment, retime, check, replay, MCAP, export, libfranka."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from libfranka_ref import limit_with
+from scripted import cube_config, pick_and_lift
+
+from privreal.distill.pipeline import DistillConfig, distill
+from privreal.io.franka_csv import export_franka_csv
+from privreal.io.library import read_library
+from privreal.robot.limits import load_limits
+from privreal.trajectory import ArmSegment, GripperAction
+
+DCFG = DistillConfig(episodes=8, replay_perturbations=2, seed=0)
+
+
+@pytest.fixture(scope="module")
+def library_path(tmp_path_factory):
+    out = tmp_path_factory.mktemp("distill") / "traj.mcap"
+    summary = distill(pick_and_lift, cube_config("default"), DCFG, out, progress=False)
+    assert summary["successes"] >= 2 and summary["trajectories"] >= 1
+    assert summary["rollouts"] == 8
+    return out
+
+
+def test_library_holds_checked_segmented_trajectories(library_path):
+    lib = read_library(library_path)
+    assert lib.provenance["robot"] == "panda" and lib.provenance["seed"] == 0
+    rates = [t.replay_success_rate for t in lib.trajectories]
+    assert rates == sorted(rates, reverse=True), "ordered by robustness"
+    for traj in lib.trajectories:
+        kinds = [type(s) for s in traj.steps]
+        assert kinds[0] is ArmSegment and GripperAction in kinds
+        grasp = next(s for s in traj.steps if isinstance(s, GripperAction))
+        assert grasp.action == "grasp" and 0.04 < grasp.width_m < 0.06  # the 5 cm cube
+        assert np.array_equal(traj.steps[0].q[0], traj.start_q)
+        held = [s.payload_kg for s in traj.steps if isinstance(s, ArmSegment)]
+        assert held[0] == 0.0 and held[-1] > 0.0, "the last segment carries the cube"
+        hard = {k: c for k, c in traj.checks.items() if c["necessary"]}
+        assert all(c["ok"] for c in hard.values())
+        assert traj.replay_success_rate is not None
+
+
+def test_exported_csv_is_a_libfranka_fixed_point(library_path, tmp_path):
+    lib = read_library(library_path)
+    limits = load_limits("panda")
+    traj = lib.most_robust()
+    export_franka_csv(traj, limits, tmp_path / "replay", lib.provenance)
+    plan = json.loads((tmp_path / "replay" / "plan.json").read_text())
+    arm_steps = [s for s in plan["steps"] if s["type"] == "arm"]
+    assert len(arm_steps) == len(traj.arm_segments)
+    for step in arm_steps:
+        with open(tmp_path / "replay" / step["csv"]) as f:
+            rows = list(csv.reader(f))
+        q = np.array([[float(v) for v in row[1:8]] for row in rows[1:]])
+        assert np.max(np.abs(limit_with(q, limits) - q)) <= 1e-9
+
+
+def test_same_seed_same_trajectories(library_path, tmp_path):
+    again = tmp_path / "again.mcap"
+    distill(pick_and_lift, cube_config("default"), DCFG, again, progress=False)
+    a, b = read_library(library_path), read_library(again)
+    assert [t.id for t in a.trajectories] == [t.id for t in b.trajectories]
+    for ta, tb in zip(a.trajectories, b.trajectories, strict=True):
+        for sa, sb in zip(ta.arm_segments, tb.arm_segments, strict=True):
+            assert np.array_equal(sa.q, sb.q)
+
+
+def test_validate_and_export_cli_on_distilled_library(library_path, tmp_path):
+    cli = [sys.executable, "-m", "privreal_cli"]
+    result = subprocess.run([*cli, "validate", str(library_path), "--json"],
+                            capture_output=True, text=True, timeout=300)
+    report = json.loads(result.stdout)
+    hard_ok = all(c["ok"] for t in report["trajectories"] for c in t["checks"].values()
+                  if c.get("necessary", True))
+    assert hard_ok
+    out = tmp_path / "export"
+    result = subprocess.run([*cli, "export", str(library_path), "--format", "franka-csv",
+                             "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert (out / "plan.json").is_file() and (out / "segment_000.csv").is_file()
+
+
+def test_untrained_policy_distills_nothing_exit_1(tmp_path):
+    cli = [sys.executable, "-m", "privreal_cli"]
+    run_dir = tmp_path / "run"
+    subprocess.run([*cli, "train", "--num-envs", "4", "--iterations", "1", "--out",
+                    str(run_dir), "--eval-interval", "100"], check=True, capture_output=True,
+                   timeout=300)
+    out = tmp_path / "traj.mcap"
+    result = subprocess.run([*cli, "distill", str(run_dir / "checkpoint.pt"), "--episodes", "2",
+                             "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 1
+    assert "no rollout" in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists()
+    bad = subprocess.run([*cli, "distill", str(tmp_path / "missing.pt")], capture_output=True,
+                         text=True, timeout=120)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
