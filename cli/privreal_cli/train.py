@@ -11,6 +11,7 @@ from privreal_cli.common import command, emit_json, log
 def register(app: typer.Typer) -> None:
     app.command("train")(train_command)
     app.command("play")(play_command)
+    app.command("demo")(demo_command)
 
 
 @command
@@ -72,3 +73,33 @@ def play_command(
     else:
         typer.echo(f"{cfg.task}: success rate {result['success_rate']:.3f} over "
                    f"{episodes} episodes, mean return {result['mean_return']:.2f}")
+
+
+@command
+def demo_command(
+    out: Path = typer.Option(Path("runs/demo"), help="Output folder."),
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+) -> None:
+    """The main job on the bundled defaults: a short push-grasp training, then play.
+
+    No trained policy ships yet (see docs/RESULTS.md), so this shows the training loop, the
+    curriculum state and the no-privilege evaluation on this machine in about a minute.
+    """
+    from privreal.train import checkpoint
+    from privreal.train.evaluate import evaluate
+    from privreal.train.trainer import TrainSettings, train
+
+    summary = train(TrainSettings(task="push-grasp", curriculum="full", num_envs=64,
+                                  iterations=10, seed=0, out=out, eval_interval=5))
+    ckpt = checkpoint.load(Path(summary["checkpoint"]))
+    result = evaluate(checkpoint.policy_from_checkpoint(ckpt), checkpoint.task_config_of(ckpt),
+                      episodes=8, seed=123)
+    report = {"train": summary, "play": result}
+    if json_out:
+        emit_json(report)
+    else:
+        cur = summary["curriculum"]
+        typer.echo(f"trained {summary['iterations']} iterations ({summary['env_steps']} env "
+                   f"steps): stage {cur['stage']}, delta_r {cur['delta_r']:.1f} m, alpha "
+                   f"{cur['alpha']:.2f}; no-privilege success {result['success_rate']:.2f} over "
+                   f"{result['episodes']} episodes; checkpoint {summary['checkpoint']}")
