@@ -23,7 +23,8 @@ SAFETY = 0.5
 N_WAYPOINTS, N_HARMONICS = 160, 8  # about 5-6 s of motion per path at safety 0.5
 
 
-def main() -> None:
+def measure() -> dict:
+    """The figures above, as a dict."""
     limits = load_limits("panda")
     v = SAFETY * limits.dq_max_effective
     a = SAFETY * limits.ddq_max_effective
@@ -45,9 +46,7 @@ def main() -> None:
         ratios.append(res.segment.duration_s / reference.duration)
         deviations.append(res.path_deviation_rad)
     per10 = 10.0 / motion
-    print(
-        json.dumps(
-            {
+    return {
                 "paths": len(SEEDS),
                 "motion_s": round(motion, 3),
                 "retime_s_per_10s_segment": round(t_retime * per10, 4),
@@ -57,10 +56,8 @@ def main() -> None:
                 "path_deviation_rad": float(f"{max(deviations):.3g}"),
                 "toppra_s_per_10s": round(t_toppra * per10, 4),
                 "retime_over_toppra_time": round(t_retime / t_toppra, 2),
-            }
-        )
-    )
+    }
 
 
 if __name__ == "__main__":
-    main()
+    print(json.dumps(measure()))

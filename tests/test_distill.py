@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 from libfranka_ref import limit_with
-from scripted import cube_config, pick_and_lift
+from privreal.tasks.scripted import cube_config, pick_and_lift
 
 from privreal.distill.pipeline import DistillConfig, distill
 from privreal.io.franka_csv import export_franka_csv

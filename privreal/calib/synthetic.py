@@ -118,3 +118,53 @@ def random_board_view(
     ).apply([0.0, 0.0, 1.0])
     T_cam_centre = make_T(tilt, direction * rng.uniform(*distance_m))
     return T_cam_centre @ invert(centre)
+
+
+@dataclasses.dataclass
+class HandEyeScene:
+    """Ground truth of a simulated hand-eye session. T_true: T_base_cam (eye-to-hand) or
+    T_gripper_cam (eye-in-hand); T_fixed: T_gripper_board or T_base_board. Per view:
+    T_cam_board (true) and T_base_gripper as the robot reports it (with noise)."""
+
+    mode: str
+    T_true: np.ndarray
+    T_fixed: np.ndarray
+    T_cam_board: list[np.ndarray]
+    T_base_gripper: list[np.ndarray]
+
+
+def handeye_scene(
+    mode: str,
+    spec: BoardSpec,
+    rng: np.random.Generator,
+    views: int = 15,
+    robot_noise_m: float = 1e-4,
+    robot_noise_deg: float = 0.01,
+) -> HandEyeScene:
+    """Board views like a careful operator records (0.45-0.7 m, tilted up to 35 deg), and the
+    gripper poses that produce them; robot poses get Gaussian noise (sigma per axis) in the
+    gripper frame, like a Franka's repeatability (about 0.1 mm)."""
+    w, h = spec.size_m
+    if mode == "eye-to-hand":  # camera on a tripod 1.1 m in front of the robot, looking back
+        R = Rotation.from_euler("xyz", [-125.0, 0.0, 90.0], degrees=True).as_matrix()
+        T_true = make_T(R, [1.1, 0.05, 0.65])
+        T_fixed = make_T(Rotation.from_euler("z", 90, degrees=True).as_matrix(),
+                         [h / 2, -w / 2, 0.012])  # board centred on the flange, 12 mm out
+    else:  # camera beside the hand, looking along the hand's z axis
+        R = Rotation.from_euler("z", 90.0, degrees=True).as_matrix()
+        T_true = make_T(R, [0.06, 0.0, 0.03])
+        face_up = Rotation.from_euler("x", 180.0, degrees=True).as_matrix()
+        T_fixed = make_T(face_up, [0.45, -0.10, 0.0])
+    T_cam_board, T_base_gripper = [], []
+    for _ in range(views):
+        T_cb = random_board_view(spec, rng, distance_m=(0.45, 0.7))
+        if mode == "eye-to-hand":
+            T_bg = T_true @ T_cb @ invert(T_fixed)
+        else:
+            T_bg = T_fixed @ invert(T_cb) @ invert(T_true)
+        noise = make_T(
+            np.radians(rng.normal(0.0, robot_noise_deg, 3)), rng.normal(0.0, robot_noise_m, 3)
+        )
+        T_cam_board.append(T_cb)
+        T_base_gripper.append(T_bg @ noise)
+    return HandEyeScene(mode, T_true, T_fixed, T_cam_board, T_base_gripper)

@@ -1,4 +1,4 @@
-"""A scripted pick-and-lift policy in the env's own action space (a test fixture).
+"""A scripted pick-and-lift policy in the env's own action space (reference and fixture).
 
 It reads only the policy observation, so it drives exactly the code path a trained policy
 does (observe -> act -> clip -> IK -> physics). It solves the task on a small cube that fits
