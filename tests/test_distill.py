@@ -9,12 +9,12 @@ import sys
 import numpy as np
 import pytest
 from libfranka_ref import limit_with
-from privreal.tasks.scripted import cube_config, pick_and_lift
 
 from privreal.distill.pipeline import DistillConfig, distill
 from privreal.io.franka_csv import export_franka_csv
 from privreal.io.library import read_library
 from privreal.robot.limits import load_limits
+from privreal.tasks.scripted import cube_config, pick_and_lift
 from privreal.trajectory import ArmSegment, GripperAction
 
 DCFG = DistillConfig(episodes=8, replay_perturbations=2, seed=0)
