@@ -87,8 +87,10 @@ def collect_views(
     views, rejected = {}, {}
     for name, image in images.items():
         if image.shape[::-1] != camera.size:
-            raise BadInput(f"image {name} is {image.shape[1]}x{image.shape[0]} but the camera "
-                           f"was calibrated at {camera.width}x{camera.height}")
+            raise BadInput(
+                f"image {name} is {image.shape[1]}x{image.shape[0]} but the camera "
+                f"was calibrated at {camera.width}x{camera.height}"
+            )
         found = detect_board(image, spec, charuco)
         if found is None:
             rejected[name] = "board not found"
@@ -122,8 +124,10 @@ def motion_rotation_deg(T_base_gripper: list[np.ndarray]) -> tuple[float, float]
 def check_motion(T_base_gripper: list[np.ndarray], min_rotation_deg: float) -> tuple[float, float]:
     """Refuse (BadInput) pose sets that leave the hand-eye transform undetermined."""
     if len(T_base_gripper) < MIN_VIEWS:
-        raise BadInput(f"{len(T_base_gripper)} usable views, need at least {MIN_VIEWS} "
-                       "(15 or more with varied orientations is recommended)")
+        raise BadInput(
+            f"{len(T_base_gripper)} usable views, need at least {MIN_VIEWS} "
+            "(15 or more with varied orientations is recommended)"
+        )
     first, second = motion_rotation_deg(T_base_gripper)
     if second < min_rotation_deg:
         raise BadInput(
@@ -149,8 +153,10 @@ def calibrate_handeye(
     A = [_robot_side(views[n].T_base_gripper, mode) for n in names]
     B = [views[n].T_cam_board for n in names]
     R_x, t_x = cv2.calibrateHandEye(
-        [a[:3, :3] for a in A], [a[:3, 3] for a in A],
-        [b[:3, :3] for b in B], [b[:3, 3] for b in B],
+        [a[:3, :3] for a in A],
+        [a[:3, 3] for a in A],
+        [b[:3, :3] for b in B],
+        [b[:3, 3] for b in B],
         method=cv2.CALIB_HAND_EYE_PARK,
     )
     X0 = make_T(R_x, t_x.ravel())
@@ -160,7 +166,14 @@ def calibrate_handeye(
     fixed_mm = 1e3 * np.sqrt(np.mean([np.sum((Yi[:3, 3] - Y[:3, 3]) ** 2) for Yi in Y_views]))
     fixed_deg = np.sqrt(np.mean([angle_deg(Y, Yi) ** 2 for Yi in Y_views]))
     return HandEyeResult(
-        mode, X, Y, names, dict(rejected or {}), rms_px, float(fixed_mm), float(fixed_deg),
+        mode,
+        X,
+        Y,
+        names,
+        dict(rejected or {}),
+        rms_px,
+        float(fixed_mm),
+        float(fixed_deg),
         rotation,
     )
 

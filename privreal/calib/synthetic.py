@@ -71,8 +71,8 @@ class Renderer:
         xyw = self._rays @ np.linalg.inv(H).T
         in_front = xyw[:, 2] > 0  # the ray meets the plane in front of the camera
         w_safe = np.where(in_front, xyw[:, 2], 1.0)
-        map_x = (plane.origin_px[0] + xyw[:, 0] / w_safe / plane.m_per_px - 0.5)
-        map_y = (plane.origin_px[1] + xyw[:, 1] / w_safe / plane.m_per_px - 0.5)
+        map_x = plane.origin_px[0] + xyw[:, 0] / w_safe / plane.m_per_px - 0.5
+        map_y = plane.origin_px[1] + xyw[:, 1] / w_safe / plane.m_per_px - 0.5
         h, w = plane.texture.shape
         inside = in_front & (map_x >= 0) & (map_x <= w - 1) & (map_y >= 0) & (map_y <= h - 1)
         sampled = cv2.remap(
@@ -110,8 +110,9 @@ def random_board_view(
     w, h = spec.size_m
     centre = make_T(np.eye(3), [w / 2, h / 2, 0.0])
     tilt = Rotation.from_euler(
-        "xyz", [rng.uniform(-tilt_deg, tilt_deg), rng.uniform(-tilt_deg, tilt_deg),
-                rng.uniform(-30, 30)], degrees=True
+        "xyz",
+        [rng.uniform(-tilt_deg, tilt_deg), rng.uniform(-tilt_deg, tilt_deg), rng.uniform(-30, 30)],
+        degrees=True,
     ).as_matrix()
     direction = Rotation.from_euler(
         "xy", rng.uniform(-off_axis_deg, off_axis_deg, 2), degrees=True
@@ -138,18 +139,20 @@ def handeye_scene(
     spec: BoardSpec,
     rng: np.random.Generator,
     views: int = 15,
-    robot_noise_m: float = 1e-4,
-    robot_noise_deg: float = 0.01,
+    robot_noise_m: float = 5e-5,
+    robot_noise_deg: float = 0.005,
 ) -> HandEyeScene:
-    """Board views like a careful operator records (0.45-0.7 m, tilted up to 35 deg), and the
-    gripper poses that produce them; robot poses get Gaussian noise (sigma per axis) in the
-    gripper frame, like a Franka's repeatability (about 0.1 mm)."""
+    """Board views like a careful operator records (0.4-0.6 m, tilted up to 40 deg), and the
+    gripper poses that produce them. The reported robot poses get Gaussian noise (sigma per
+    axis, in the gripper frame): 0.05 mm is about twice what a Franka's ISO 9283 pose
+    repeatability of 0.1 mm (mean + 3 sigma of the distance) implies."""
     w, h = spec.size_m
     if mode == "eye-to-hand":  # camera on a tripod 1.1 m in front of the robot, looking back
         R = Rotation.from_euler("xyz", [-125.0, 0.0, 90.0], degrees=True).as_matrix()
         T_true = make_T(R, [1.1, 0.05, 0.65])
-        T_fixed = make_T(Rotation.from_euler("z", 90, degrees=True).as_matrix(),
-                         [h / 2, -w / 2, 0.012])  # board centred on the flange, 12 mm out
+        T_fixed = make_T(
+            Rotation.from_euler("z", 90, degrees=True).as_matrix(), [h / 2, -w / 2, 0.012]
+        )  # board centred on the flange, 12 mm out
     else:  # camera beside the hand, looking along the hand's z axis
         R = Rotation.from_euler("z", 90.0, degrees=True).as_matrix()
         T_true = make_T(R, [0.06, 0.0, 0.03])
@@ -157,7 +160,7 @@ def handeye_scene(
         T_fixed = make_T(face_up, [0.45, -0.10, 0.0])
     T_cam_board, T_base_gripper = [], []
     for _ in range(views):
-        T_cb = random_board_view(spec, rng, distance_m=(0.45, 0.7))
+        T_cb = random_board_view(spec, rng, distance_m=(0.4, 0.6), tilt_deg=40.0)
         if mode == "eye-to-hand":
             T_bg = T_true @ T_cb @ invert(T_fixed)
         else:
