@@ -1,6 +1,9 @@
 """The `privreal` application: registers the commands of each area."""
 
+import sys
+
 import typer
+from typer._click.exceptions import ClickException
 
 from privreal_cli import calib, pipeline, train
 
@@ -18,4 +21,14 @@ calib.register(app)
 
 
 def main() -> None:
-    app()
+    """Entry point: usage errors become one line on stderr and exit 2, like every bad input."""
+    try:
+        code = app(standalone_mode=False)
+    except ClickException as exc:
+        if not exc.format_message():  # no arguments: the help was printed
+            sys.exit(exc.exit_code)
+        command = " ".join(a for a in sys.argv[1:2] if not a.startswith("-"))
+        hint = f"; see `privreal {command} --help`".replace("  ", " ")
+        typer.echo(f"error: {exc.format_message()}{hint}", err=True)
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)
