@@ -118,3 +118,29 @@ def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
     from privreal.train import checkpoint
 
     assert checkpoint.load(out / "checkpoint.pt")["infos"]["iteration"] == 6
+
+
+def test_checkpoint_with_another_layout_is_refused(trained, tmp_path):
+    import torch
+
+    raw = torch.load(trained / "checkpoint.pt", weights_only=False)
+    raw["infos"]["layout"]["num_actions"] = 7
+    other = tmp_path / "other_layout.pt"
+    torch.save(raw, other)
+    for command in (["play", str(other)], ["distill", str(other), "--out",
+                                           str(tmp_path / "t.mcap")]):
+        result = run(*command)
+        assert_bad_input(result)
+        assert "layout" in result.stderr
+    assert not (tmp_path / "t.mcap").exists()
+
+
+def test_distill_bad_inputs(trained, tmp_path):
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"PK\x03\x04 truncated zip")
+    assert_bad_input(run("distill", str(garbage)))
+    ckpt = str(trained / "checkpoint.pt")
+    assert_bad_input(run("distill", ckpt, "--out", "/proc/nope/traj.mcap"))
+    assert_bad_input(run("distill", ckpt, "--object-pose", "0.5,0"))
+    assert_bad_input(run("distill", ckpt, "--robot", "ur5"))
+    assert_bad_input(run("distill", ckpt, "--randomize", "wild"))
