@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from privreal.calib.board import BoardSpec, render_board
+from privreal.calib.board import BoardSpec, aruco_dictionary, render_board
 from privreal.calib.camera import Camera
 from privreal.calib.geometry import invert, make_T
 
@@ -121,6 +121,48 @@ def random_board_view(
     return T_cam_centre @ invert(centre)
 
 
+def tripod_camera_pose() -> np.ndarray:
+    """T_base_cam of a camera on a tripod 1.1 m in front of the robot, 0.65 m up, looking back
+    and 40 deg down at the table in front of the robot."""
+    R = Rotation.from_euler("xyz", [-130.0, 0.0, 90.0], degrees=True).as_matrix()
+    return make_T(R, [1.1, 0.05, 0.65])
+
+
+def face_up(x: float, y: float, z: float, yaw: float) -> np.ndarray:
+    """T_base_plane of a texture lying face up at (x, y, z), its x axis at `yaw` about base z
+    (texture y then points along -yaw's y axis and the plane z down, into the table)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return make_T(np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]]), [x, y, z])
+
+
+def table_scene(
+    T_base_cam: np.ndarray,
+    box_pose: tuple[float, float, float],
+    rng: np.random.Generator,
+    table_z: float = 0.0,
+    box_size_m: tuple[float, float, float] = (0.15, 0.10, 0.06),
+    marker_id: int = 7,
+    dictionary: str = "DICT_4X4_50",
+    marker_m: float = 0.07,
+) -> list[TexturedPlane]:
+    """A mottled table top (1.2 x 1.2 m from x = 0) and the box's white top face with the
+    marker centred on it, marker x axis along the box's x axis; box_pose (x, y, yaw) m, rad."""
+    T_cam_base = invert(T_base_cam)
+    mottle = cv2.GaussianBlur(rng.normal(0.0, 1.0, (240, 240)), (0, 0), 3.0)
+    table = np.clip(120 + 25 * mottle / mottle.std(), 0, 255).astype(np.uint8)
+    table_plane = TexturedPlane(T_cam_base @ face_up(0.0, 0.6, table_z, 0.0), table, 0.005)
+    px_per_m = 4000
+    w, h = int(box_size_m[0] * px_per_m), int(box_size_m[1] * px_per_m)
+    top = np.full((h, w), 225, np.uint8)
+    side = int(round(marker_m * px_per_m))
+    marker = cv2.aruco.generateImageMarker(aruco_dictionary(dictionary), marker_id, side)
+    top[(h - side) // 2 : (h + side) // 2, (w - side) // 2 : (w + side) // 2] = marker
+    x, y, yaw = box_pose
+    T_base_top = face_up(x, y, table_z + box_size_m[2], yaw)
+    top_plane = TexturedPlane(T_cam_base @ T_base_top, top, 1 / px_per_m, (w / 2, h / 2))
+    return [table_plane, top_plane]
+
+
 @dataclasses.dataclass
 class HandEyeScene:
     """Ground truth of a simulated hand-eye session. T_true: T_base_cam (eye-to-hand) or
@@ -147,9 +189,8 @@ def handeye_scene(
     axis, in the gripper frame): 0.05 mm is about twice what a Franka's ISO 9283 pose
     repeatability of 0.1 mm (mean + 3 sigma of the distance) implies."""
     w, h = spec.size_m
-    if mode == "eye-to-hand":  # camera on a tripod 1.1 m in front of the robot, looking back
-        R = Rotation.from_euler("xyz", [-125.0, 0.0, 90.0], degrees=True).as_matrix()
-        T_true = make_T(R, [1.1, 0.05, 0.65])
+    if mode == "eye-to-hand":
+        T_true = tripod_camera_pose()
         T_fixed = make_T(
             Rotation.from_euler("z", 90, degrees=True).as_matrix(), [h / 2, -w / 2, 0.012]
         )  # board centred on the flange, 12 mm out
