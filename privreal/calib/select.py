@@ -1,0 +1,95 @@
+"""Choose the trajectory to replay for a measured box pose.
+
+A trajectory is a candidate when its initial object pose is within max_distance_m (in x, y)
+and max_yaw_deg (yaw, wrapped to [-180, 180) deg) of the measured pose. Among candidates the
+most robust one wins: the highest replay_success_rate (trajectories never replayed rank below
+any measured rate), then the smallest combined distance
+    distance = position_m + yaw_weight_m_per_rad * |yaw difference, rad|.
+"""
+
+import dataclasses
+import math
+import shlex
+
+from privreal.trajectory import Library, Trajectory
+
+
+@dataclasses.dataclass
+class Match:
+    """A trajectory and how far its initial object pose is from the measured one:
+    position_m (x, y) m, yaw_deg (signed, trajectory minus measured), distance (see above)."""
+
+    trajectory: Trajectory
+    position_m: float
+    yaw_deg: float
+    distance: float
+
+    def summary(self) -> dict:
+        return {
+            "trajectory": self.trajectory.id,
+            "object_pose": list(self.trajectory.object_pose),
+            "replay_success_rate": self.trajectory.replay_success_rate,
+            "position_m": self.position_m,
+            "yaw_deg": self.yaw_deg,
+            "distance": self.distance,
+        }
+
+
+@dataclasses.dataclass
+class Selection:
+    """chosen: the trajectory to replay, or None. nearest: the closest trajectory by combined
+    distance, chosen or not (None for an empty library). candidates: how many were close."""
+
+    chosen: Match | None
+    nearest: Match | None
+    candidates: int
+
+
+def match(traj: Trajectory, pose: tuple[float, float, float], yaw_weight_m_per_rad: float) -> Match:
+    """How far `traj` starts from `pose` (x, y, yaw), m, m, rad."""
+    tx, ty, tyaw = traj.object_pose
+    position = math.hypot(tx - pose[0], ty - pose[1])
+    dyaw = (tyaw - pose[2] + math.pi) % (2 * math.pi) - math.pi
+    return Match(traj, position, math.degrees(dyaw), position + yaw_weight_m_per_rad * abs(dyaw))
+
+
+def select_trajectory(
+    library: Library,
+    pose: tuple[float, float, float],
+    max_distance_m: float = 0.02,
+    max_yaw_deg: float = 10.0,
+    yaw_weight_m_per_rad: float = 0.1,
+) -> Selection:
+    """The most robust trajectory of `library` that starts close enough to `pose`."""
+    matches = [match(t, pose, yaw_weight_m_per_rad) for t in library.trajectories]
+    close = [m for m in matches if m.position_m <= max_distance_m and abs(m.yaw_deg) <= max_yaw_deg]
+
+    def robustness(m: Match) -> tuple[float, float]:
+        rate = m.trajectory.replay_success_rate
+        return (-1.0 if rate is None else rate, -m.distance)
+
+    chosen = max(close, key=robustness) if close else None
+    nearest = min(matches, key=lambda m: m.distance) if matches else None
+    return Selection(chosen, nearest, len(close))
+
+
+def distill_command(library: Library, pose: tuple[float, float, float]) -> str:
+    """The `privreal distill` command line that makes trajectories for `pose`, from the
+    library's provenance (its checkpoint and robot) where recorded."""
+    checkpoint = library.provenance.get("checkpoint", "CHECKPOINT")
+    robot = library.provenance.get("robot", "panda")
+    x, y, yaw = (f"{v:.4f}" for v in pose)
+    out = f"traj_{x}_{y}_{yaw}.mcap".replace("-", "m")
+    return shlex.join(
+        [
+            "privreal",
+            "distill",
+            str(checkpoint),
+            "--object-pose",
+            f"{x},{y},{yaw}",
+            "--robot",
+            str(robot),
+            "--out",
+            out,
+        ]
+    )
