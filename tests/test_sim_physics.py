@@ -46,7 +46,7 @@ def test_hand_passes_below_real_table_and_stops_on_virtual_table():
     # The virtual table's top is at -0.2 m; the pads stop on it (1 cm soft-contact allowance).
     assert min(heights) > TABLE_TOP_Z - 0.2 - 0.01, "the hand should stop on the virtual table"
     assert max(heights[-20:]) < TABLE_TOP_Z - 0.15, "the hand should stay down there"
-    assert env.step(np.zeros((1, 9))).robot_table_force[0] > 1.0
+    assert env.step(DOWN[None]).robot_table_force[0] > 1.0
 
 
 def test_stage3_hand_stops_on_real_table():

@@ -18,18 +18,27 @@ RANDOMIZATION_LEVELS = ("none", "default", "strong")
 
 @dataclasses.dataclass(frozen=True)
 class ControlConfig:
-    """Action space: end-effector deltas mapped to joint targets by damped least squares IK.
+    """Action space: an end-effector pose target in a workspace box, reached by damped least
+    squares IK (each control step moves at most `max_pos_step_m` / `max_rot_step_rad`).
 
     Action layout (9,), each entry clipped to [-1, 1] by the env:
-      [0:3] TCP translation delta, world frame, times `pos_step_m` per control step;
-      [3:6] TCP rotation delta (axis-angle, world frame), times `rot_step_rad`;
+      [0:3] TCP position target: workspace_center + a * workspace_half, world frame, m;
+      [3:6] TCP orientation target: the start orientation rotated by a * rot_range_rad
+            (rotation vector, world frame);
       [6]   gripper: per-finger opening target 0.02 * (a + 1) m, rate-limited;
       [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
+
+    Absolute targets keep random exploration around the workspace centre (above the box);
+    deltas random-walk away from it, which starved the reaching term in a first run
+    (docs/RESULTS.md).
     """
 
     substeps: int = 8  # physics steps per control step: 8 x 5 ms = 25 Hz control
-    pos_step_m: float = 0.03
-    rot_step_rad: float = 0.15
+    workspace_center_m: tuple[float, float, float] = (0.5, 0.0, 0.1)
+    workspace_half_m: tuple[float, float, float] = (0.3, 0.35, 0.4)  # z from -0.3 to 0.5
+    rot_range_rad: float = 1.5708
+    max_pos_step_m: float = 0.05
+    max_rot_step_rad: float = 0.3
     ik_damping: float = 0.05
     finger_speed_mps: float = 0.05  # per finger; the Franka Hand closes at <= 0.1 m/s width
 

@@ -10,6 +10,7 @@ import dataclasses
 import mujoco
 import mujoco.batch
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from privreal.privileges import gate_open, virtual_force
 from privreal.sim.scene import ARM_JOINTS, TABLE_TOP_Z, build_model
@@ -130,6 +131,8 @@ class BoxEnv:
         self.step_tcp_pos: np.ndarray | None = None
         self.step_object_pos: np.ndarray | None = None
         self.reset(np.arange(n))
+        # Orientation of the TCP in the start pose: the zero of the orientation action.
+        self._tcp_rot0 = Rotation.from_matrix(self._site_xmat[0, self._tcp_site].reshape(3, 3))
 
     # ----------------------------------------------------------------- privileges
     def set_privileges(self, stage: int, delta_r: float, alpha: float, version: int) -> None:
@@ -321,8 +324,15 @@ class BoxEnv:
         c = self.cfg.control
         jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), self.tcp_pos())
         jac = np.concatenate([jacp, jacr], axis=1)[:, :, self._arm_dadr]  # (N, 6, 7)
-        err = np.concatenate([action[:, 0:3] * c.pos_step_m, action[:, 3:6] * c.rot_step_rad],
-                             axis=1)
+        target_pos = np.asarray(c.workspace_center_m) + action[:, 0:3] * np.asarray(
+            c.workspace_half_m)
+        dp = target_pos - self.tcp_pos()
+        dp *= np.minimum(1.0, c.max_pos_step_m / (np.linalg.norm(dp, axis=1) + 1e-9))[:, None]
+        target_rot = Rotation.from_rotvec(action[:, 3:6] * c.rot_range_rad) * self._tcp_rot0
+        current = Rotation.from_matrix(self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3))
+        dw = (target_rot * current.inv()).as_rotvec()
+        dw *= np.minimum(1.0, c.max_rot_step_rad / (np.linalg.norm(dw, axis=1) + 1e-9))[:, None]
+        err = np.concatenate([dp, dw], axis=1)
         jjt = jac @ jac.transpose(0, 2, 1) + (c.ik_damping**2) * np.eye(6)
         dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
         target = self.arm_q() + dq

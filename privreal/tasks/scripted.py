@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 
-from privreal.tasks.config import TaskConfig, task_config
+from privreal.tasks.config import ControlConfig, TaskConfig, task_config
 from privreal.tasks.env import OBS_LAYOUT
 
 
@@ -42,8 +42,13 @@ def pick_and_lift(obs: np.ndarray) -> np.ndarray:
     grasp_point = obj + np.array([0.0, 0.0, 0.012])  # keeps the finger tips off the table
     target = np.where(centred[:, None], grasp_point, above)
     target = np.where(holding[:, None], goal, target)
+    control = ControlConfig()
+    center, half = np.asarray(control.workspace_center_m), np.asarray(control.workspace_half_m)
+    # Hold still while the fingers close, else aim at the target (absolute pose actions).
+    step = target - tcp  # at most 2 cm per control step (0.5 m/s)
+    target = tcp + step * np.minimum(1.0, 0.02 / (np.linalg.norm(step, axis=1) + 1e-9))[:, None]
+    target = np.where((closing & ~holding)[:, None], tcp, target)
     action = np.zeros((len(obs), 9))
-    move = np.clip((target - tcp) / 0.03, -1.0, 1.0)
-    action[:, 0:3] = np.where((closing & ~holding)[:, None], 0.0, move)  # hold still to close
+    action[:, 0:3] = np.clip((target - center) / half, -1.0, 1.0)
     action[:, 6] = np.where(closing, -1.0, 1.0)
     return action
