@@ -65,8 +65,8 @@ def test_velocity_two_percent_over_fails_only_velocity():
     assert failed(checks) == {"velocity"}
     assert checks["velocity"]["worst"] == pytest.approx(1.02, abs=1e-9)
     assert checks["velocity"]["at"]["joint"] == 0
-    # 2.175 - 1e-3 - 3e-3 * 15 as limits.py computes it (libfranka: 2.129003, 3e-3 * 14.999)
-    assert checks["velocity"]["limit"][0] == pytest.approx(2.129, abs=1e-5)
+    # libfranka: 2.175 - 1e-3 - 3e-3 * (15 - 1e-3) = 2.129003
+    assert checks["velocity"]["limit"][0] == pytest.approx(2.129003, abs=1e-9)
 
 
 def test_acceleration_two_percent_over_fails_only_acceleration():

@@ -51,7 +51,9 @@ class RobotLimits:
     @property
     def dq_max_effective(self) -> np.ndarray:
         """Constant velocity limit libfranka enforces, rad/s (Panda: 2.129003 ...)."""
-        return self.dq_max - self.epsilon - self.velocity_tolerance_factor * self.ddq_max
+        # libfranka: dq_max - eps - 3e-3 * (ddq_max - eps), e.g. J1 2.175 - 1e-3 - 0.044997.
+        return (self.dq_max - self.epsilon
+                - self.velocity_tolerance_factor * (self.ddq_max - self.epsilon))
 
     @property
     def ddq_max_effective(self) -> np.ndarray:
