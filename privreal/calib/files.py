@@ -62,3 +62,33 @@ def require(data: dict, key: str, kind: type | tuple[type, ...], what: str):
         names = " or ".join(k.__name__ for k in kinds)
         raise BadInput(f"{what}: {key!r} must be {names}, got {value!r}")
     return value
+
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
+
+def expand_images(items: list[Path]) -> list[Path]:
+    """Image paths from files, folders (their images, sorted) and quoted glob patterns."""
+    paths: list[Path] = []
+    for item in items:
+        item = Path(item)
+        if item.is_dir():
+            found = sorted(p for p in item.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        elif any(ch in str(item) for ch in "*?["):
+            found = sorted(Path(item.anchor or ".").glob(str(item.relative_to(item.anchor))))
+        else:
+            found = [item]
+        if not found:
+            raise BadInput(f"no images in {item}")
+        paths.extend(found)
+    return paths
+
+
+def read_images(paths: list[Path]) -> dict[str, np.ndarray]:
+    """Image file name -> (H, W) uint8 grey image; names must be unique (they key poses)."""
+    images: dict[str, np.ndarray] = {}
+    for path in paths:
+        if path.name in images:
+            raise BadInput(f"two images are named {path.name}; names pair images with poses")
+        images[path.name] = read_gray(path)
+    return images
