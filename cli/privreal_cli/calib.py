@@ -328,22 +328,18 @@ def select(
             "--max-distance-m and --max-yaw-deg must be positive, "
             "--yaw-weight-m-per-rad not negative"
         )
+    pose = None if object_pose is None else tuple(parse_floats(object_pose, 3, "--object-pose"))
+    needed = {
+        "--camera": camera,
+        "--handeye": handeye,
+        "--marker-id": marker_id,
+        "--marker-m": marker_m,
+    }
+    missing = [name for name, value in needed.items() if value is None]
+    if image is not None and missing:
+        raise BadInput(f"--image also needs {', '.join(missing)}")
     lib = read_library(library)
-    if object_pose is not None:
-        pose = tuple(parse_floats(object_pose, 3, "--object-pose"))
-    else:
-        missing = [
-            name
-            for name, v in (
-                ("--camera", camera),
-                ("--handeye", handeye),
-                ("--marker-id", marker_id),
-                ("--marker-m", marker_m),
-            )
-            if v is None
-        ]
-        if missing:
-            raise BadInput(f"--image also needs {', '.join(missing)}")
+    if pose is None:
         if table_z is None:
             table_z = float(lib.provenance.get("table_z_m", 0.0))
         box = _locate(

@@ -46,9 +46,13 @@ def write_yaml(path: Path, data: dict) -> None:
 
 def read_gray(path: Path) -> np.ndarray:
     """Load an image as 8-bit grayscale, shape (H, W)."""
-    image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise BadInput(f"cannot read image {path}: {exc.strerror}") from None
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE) if data else None
     if image is None:
-        raise BadInput(f"cannot read image {path}: missing or not an image file")
+        raise BadInput(f"cannot read image {path}: not an image file OpenCV can decode")
     return image
 
 
