@@ -32,14 +32,25 @@ def main() -> None:
     env.reset(np.arange(args.num_envs))
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, size=(args.steps, args.num_envs, 9))
+    qpos, qvel = env.batch.bind("qpos"), env.batch.bind("qvel")
+    ctrl, xfrc = env.batch.bind("ctrl"), env.batch.bind("xfrc_applied")
     full, raw = [], []
     for _ in range(args.repeats):  # interleaved, best of N: both see the same machine load
+        env.reset(np.arange(args.num_envs))
+        start = qpos.copy(), qvel.copy()
+        controls = []
         t = time.perf_counter()
         for a in actions:
             env.step(a)
+            controls.append((ctrl.copy(), xfrc.copy()))
         full.append(args.steps * args.num_envs / (time.perf_counter() - t))
+        # The baseline replays the same controls and forces from the same state: the same
+        # physics (contacts, motion), without IK, privileges, observations or rewards.
+        qpos[:], qvel[:] = start
+        env.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
         t = time.perf_counter()
-        for _ in range(args.steps):
+        for c, f in controls:
+            ctrl[:], xfrc[:] = c, f
             env.batch.step(nstep=cfg.control.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
         raw.append(args.steps * args.num_envs / (time.perf_counter() - t))
     env_sps, raw_sps = max(full), max(raw)

@@ -10,7 +10,6 @@ import dataclasses
 import mujoco
 import mujoco.batch
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from privreal.privileges import gate_open, virtual_force
 from privreal.sim.scene import ARM_JOINTS, TABLE_TOP_Z, build_model
@@ -132,7 +131,7 @@ class BoxEnv:
         self.step_object_pos: np.ndarray | None = None
         self.reset(np.arange(n))
         # Orientation of the TCP in the start pose: the zero of the orientation action.
-        self._tcp_rot0 = Rotation.from_matrix(self._site_xmat[0, self._tcp_site].reshape(3, 3))
+        self._tcp_rot0 = self._site_xmat[0, self._tcp_site].reshape(3, 3).copy()
 
     # ----------------------------------------------------------------- privileges
     def set_privileges(self, stage: int, delta_r: float, alpha: float, version: int) -> None:
@@ -328,9 +327,11 @@ class BoxEnv:
             c.workspace_half_m)
         dp = target_pos - self.tcp_pos()
         dp *= np.minimum(1.0, c.max_pos_step_m / (np.linalg.norm(dp, axis=1) + 1e-9))[:, None]
-        target_rot = Rotation.from_rotvec(action[:, 3:6] * c.rot_range_rad) * self._tcp_rot0
-        current = Rotation.from_matrix(self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3))
-        dw = (target_rot * current.inv()).as_rotvec()
+        target_rot = _rodrigues(action[:, 3:6] * c.rot_range_rad) @ self._tcp_rot0
+        current = self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
+        # Orientation error 0.5 * sum_i cur_i x tgt_i (columns): the rotation vector for small
+        # errors, saturating (same direction) for large ones.
+        dw = 0.5 * np.cross(current, target_rot, axis=1).sum(axis=2)
         dw *= np.minimum(1.0, c.max_rot_step_rad / (np.linalg.norm(dw, axis=1) + 1e-9))[:, None]
         err = np.concatenate([dp, dw], axis=1)
         jjt = jac @ jac.transpose(0, 2, 1) + (c.ik_damping**2) * np.eye(6)
@@ -415,3 +416,14 @@ class BoxEnv:
         fingers_ok = ((fingers >= -ft) & (fingers <= 0.04 + ft)).all(axis=1)
         lifted = self.lowest_corner_z() > TABLE_TOP_Z + self.cfg.reward.lift_height_m
         return at_goal & held & arm_ok & fingers_ok & lifted
+
+
+def _rodrigues(rotvec: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) from rotation vectors (N, 3), rad."""
+    angle = np.linalg.norm(rotvec, axis=1)
+    axis = rotvec / np.maximum(angle, 1e-12)[:, None]
+    x, y, z = axis.T
+    zero = np.zeros_like(x)
+    k = np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=1).reshape(-1, 3, 3)
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * k + (1 - c) * (k @ k)
