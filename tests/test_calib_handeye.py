@@ -1,5 +1,7 @@
 """Hand-eye calibration on rendered board views with noisy robot poses, both mountings."""
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -14,6 +16,13 @@ CAMERA = synthetic.example_camera()
 
 
 def session(mode: str, seed: int):
+    """(scene, image name -> image, image name -> T_base_gripper), fresh dicts per call."""
+    scene, images, poses = _rendered_session(mode, seed)
+    return scene, dict(images), dict(poses)
+
+
+@functools.cache
+def _rendered_session(mode: str, seed: int):
     rng = np.random.default_rng(seed)
     scene = synthetic.handeye_scene(mode, SPEC, rng, views=15)
     renderer = synthetic.Renderer(CAMERA)

@@ -349,6 +349,45 @@ def test_eye_in_hand_locate_needs_the_gripper_pose(tmp_path):
     assert result.exit_code == 2 and "--gripper-pose" in result.stderr
 
 
+def test_eye_in_hand_locate_composes_the_gripper_pose(tmp_path):
+    """Same camera pose given as T_gripper_cam plus --gripper-pose: same box pose."""
+    import yaml
+
+    from privreal.calib.geometry import invert, make_T
+    from privreal.calib.handeye_files import pose_dict
+
+    T_base_cam = read_handeye(EXAMPLE / "handeye.yaml").T
+    T_base_gripper = make_T([0.3, -2.9, 0.2], [0.45, 0.1, 0.5])
+    doc = yaml.safe_load((EXAMPLE / "handeye.yaml").read_text())
+    doc["parameters"]["eye_on_hand"] = True
+    doc["transformation"] = pose_dict(invert(T_base_gripper) @ T_base_cam)
+    handeye = write(tmp_path, "h.yaml", yaml.safe_dump(doc))
+    gripper = ",".join(f"{v:.12f}" for v in pose_dict(T_base_gripper).values())
+    moving = invoke(
+        "locate",
+        EXAMPLE / "box.png",
+        "--camera",
+        EXAMPLE / "camera.yaml",
+        "--handeye",
+        handeye,
+        *MARKER,
+        "--gripper-pose",
+        gripper,
+        "--json",
+    )
+    fixed = invoke("locate", EXAMPLE / "box.png", *CAL, *MARKER, "--json")
+    assert moving.exit_code == 0, moving.stderr
+    a, b = json.loads(moving.stdout), json.loads(fixed.stdout)
+    assert np.allclose([a["x"], a["y"], a["yaw"]], [b["x"], b["y"], b["yaw"]], atol=1e-6)
+
+
+def test_handeye_residual_check_fails_without_writing(tmp_path):
+    result = invoke(*handeye_args(tmp_path), "--max-residual-px", 0.01)
+    assert result.exit_code == 1
+    assert_one_line_error(result.stderr)
+    assert "reprojection RMS" in result.stderr and not (tmp_path / "out.yaml").exists()
+
+
 def test_example_is_what_the_script_makes():
     """calibration/example/ is generated; its README names the script."""
     readme = (EXAMPLE.parent / "README.md").read_text()
