@@ -144,3 +144,17 @@ def test_distill_bad_inputs(trained, tmp_path):
     assert_bad_input(run("distill", ckpt, "--object-pose", "0.5,0"))
     assert_bad_input(run("distill", ckpt, "--robot", "ur5"))
     assert_bad_input(run("distill", ckpt, "--randomize", "wild"))
+
+
+def test_play_video_renders_offscreen(trained, tmp_path):
+    video = tmp_path / "play.gif"
+    result = run("play", str(trained / "checkpoint.pt"), "--episodes", "1", "--video",
+                 str(video), "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["frames"] > 10
+    import imageio.v2 as imageio
+
+    frames = imageio.mimread(video)
+    assert len(frames) > 10 and frames[0].std() > 1.0, "frames must show the scene"
+    assert_bad_input(run("play", str(trained / "checkpoint.pt"), "--video",
+                         str(tmp_path / "play.avi")))
