@@ -162,19 +162,9 @@ def test_unwritable_outputs_exit_2(libs, tmp_path):
     assert_one_line_error(result.stderr)
 
 
-def test_replay_needs_the_distill_replayer(libs):
-    try:
-        from privreal.distill.replay import replay_trajectory  # noqa: F401
-    except ImportError:
-        pass
-    else:
-        pytest.skip("the replayer exists; its own tests cover --replay")
-    result = invoke("validate", libs["good"], "--replay")
-    assert result.exit_code == 2 and "replay is not available" in result.stderr
-
-
 def test_replay_is_reported_per_trajectory(libs, monkeypatch):
-    replay = pytest.importorskip("privreal.distill.replay")
+    from privreal.distill import replay
+
     calls = []
 
     def fake_replay(traj, provenance):

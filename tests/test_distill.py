@@ -74,12 +74,14 @@ def test_same_seed_same_trajectories(library_path, tmp_path):
 
 def test_validate_and_export_cli_on_distilled_library(library_path, tmp_path):
     cli = [sys.executable, "-m", "privreal_cli"]
-    result = subprocess.run([*cli, "validate", str(library_path), "--json"],
+    result = subprocess.run([*cli, "validate", str(library_path), "--replay", "--json"],
                             capture_output=True, text=True, timeout=300)
     report = json.loads(result.stdout)
     hard_ok = all(c["ok"] for t in report["trajectories"] for c in t["checks"].values()
                   if c.get("necessary", True))
     assert hard_ok
+    rates = [t["replay_success_rate"] for t in report["trajectories"]]
+    assert all(0.0 <= r <= 1.0 for r in rates) and max(rates) > 0.5, "replays from the file"
     out = tmp_path / "export"
     result = subprocess.run([*cli, "export", str(library_path), "--format", "franka-csv",
                              "--out", str(out)], capture_output=True, text=True, timeout=300)

@@ -128,13 +128,9 @@ def validate(
 
 
 def _replay_fn(provenance: dict):
-    try:
-        from privreal.distill.replay import replay_trajectory
-    except ImportError as exc:
-        if getattr(exc, "name", None) not in (None, "privreal.distill", "privreal.distill.replay"):
-            raise  # the replayer exists but one of its own imports is broken
-        raise BadInput("replay is not available in this privreal; run without --replay") from None
-    return lambda traj: replay_trajectory(traj, provenance)
+    from privreal.distill import replay
+
+    return lambda traj: replay.replay_trajectory(traj, provenance)
 
 
 def _worst_id(report: dict) -> str:
