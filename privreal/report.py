@@ -96,8 +96,8 @@ def _fraction(worst) -> str:
 
 
 def plot_trajectory(traj: Trajectory, limits: RobotLimits, png: Path | str) -> None:
-    """Save a PNG: a row per quantity (position, velocity, acceleration, jerk, torque when
-    privreal.check provides joint_torques), a column per joint, dashed lines at the limits.
+    """Save a PNG: a row per quantity (position, velocity, acceleration, jerk, torque), a
+    column per joint, dashed lines at the limits.
     Arm segments are drawn back to back; dotted lines mark their boundaries."""
     from matplotlib.figure import Figure
 
@@ -137,8 +137,6 @@ def _plot_rows(traj: Trajectory, limits: RobotLimits) -> list:
         ("acceleration [rad/s²]", a, -limits.ddq_max_effective, limits.ddq_max_effective),
         ("jerk [rad/s³]", j, -limits.dddq_max_effective, limits.dddq_max_effective),
     ]
-    joint_torques = getattr(check, "joint_torques", None)
-    if joint_torques is not None:
-        tau = np.vstack([joint_torques(s) for s in segs])
-        rows.append(("torque [Nm]", tau, -limits.tau_max, limits.tau_max))
+    tau = np.vstack([check.joint_torques(s) for s in segs])
+    rows.append(("torque [Nm]", tau, -limits.tau_max, limits.tau_max))
     return rows

@@ -7,6 +7,7 @@ kinematic structure and joint torque limits, close link geometry).
 import numpy as np
 import pinocchio as pin
 
+from privreal.check.kinematic import differences
 from privreal.check.result import result, worst_of
 from privreal.robot.limits import RobotLimits
 from privreal.robot.pinocchio_model import PandaModel, load_panda
@@ -47,16 +48,24 @@ def cartesian_checks(seg: ArmSegment, limits: RobotLimits, index: int) -> dict[s
     return out
 
 
+def joint_torques(seg: ArmSegment, dq: np.ndarray | None = None,
+                  ddq: np.ndarray | None = None) -> np.ndarray:
+    """Joint torques (T, 7) Nm by inverse dynamics (RNEA, the segment's payload at the TCP)
+    of q and its backward differences at 1 ms (computed here when dq, ddq are not given)."""
+    if dq is None or ddq is None:
+        dq, ddq, _ = differences(seg.q)
+    pm = load_panda(seg.payload_kg)
+    data = pm.model.createData()
+    return np.array(
+        [pin.rnea(pm.model, data, q, v, a) for q, v, a in zip(seg.q, dq, ddq, strict=True)]
+    )
+
+
 def torque_checks(
     seg: ArmSegment, dq: np.ndarray, ddq: np.ndarray, limits: RobotLimits, index: int
 ) -> dict[str, dict]:
-    """torque (|tau| <= tau_max) and torque_rate (|dtau/dt| <= dtau_max): inverse dynamics
-    (RNEA, with the segment's payload at the TCP) of q and its backward differences dq, ddq."""
-    pm = load_panda(seg.payload_kg)
-    data = pm.model.createData()
-    tau = np.array(
-        [pin.rnea(pm.model, data, q, v, a) for q, v, a in zip(seg.q, dq, ddq, strict=True)]
-    )
+    """torque (|tau| <= tau_max) and torque_rate (|dtau/dt| <= dtau_max) of joint_torques."""
+    tau = joint_torques(seg, dq, ddq)
     rate = np.diff(tau, axis=0, prepend=tau[:1]) / CONTROL_DT
     return {
         "torque": worst_of(np.abs(tau) / limits.tau_max, limits.tau_max, index),
