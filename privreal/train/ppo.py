@@ -13,7 +13,7 @@ class PPOConfig:
     entropy_coef: float = 0.006
     gamma: float = 0.98
     lam: float = 0.95
-    init_std: float = 1.0
+    init_std: float = 0.5  # absolute pose targets: std 1 clips a third of samples to the box faces
 
     def runner_cfg(self) -> dict:
         """The dict OnPolicyRunner takes."""
