@@ -182,30 +182,14 @@ class BoxEnv:
         gain_scale = 1.0 + u(r.actuator_gain_rel * k, (7,))
         offsets = u(r.joint_offset_rad * k, (7,))
 
-        g, b = self._obj_geom, self._obj_body
-        self._geom_size[ids, g] = size
-        self._geom_rbound[ids, g] = np.linalg.norm(size, axis=1)
-        self._geom_aabb[ids, g, 3:] = size
-        self.half_size[ids] = size
-        self._geom_friction[ids, g] = self._nominal["friction"] * friction_scale[:, None]
-        self._body_mass[ids, b] = self._nominal["mass"] * mass_scale
-        self._body_inertia[ids, b] = self._nominal["inertia"] * mass_scale[:, None]
+        self._set_object_params(ids, size, self._nominal["mass"] * mass_scale, friction_scale)
         kp = self._nominal["kp"] * gain_scale
         kv = self._nominal["kv"] * gain_scale
         self._gainprm[ids, :7, 0] = kp
         self._biasprm[ids, :7, 1] = -kp
         self._biasprm[ids, :7, 2] = -kv
-
-        q = self._qpos[ids]
         arm = np.clip(self._home_q + offsets, self._arm_range[:, 0], self._arm_range[:, 1])
-        q[:, self._arm_qadr] = arm
-        o = self._obj_qadr
-        q[:, o:o + 2] = xy
-        q[:, o + 2] = TABLE_TOP_Z + size[:, 2]
-        q[:, o + 3:o + 7] = np.stack(
-            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1)
-        self._qpos[ids] = q
-        self._qvel[ids] = 0.0
+        self._set_poses(ids, arm, xy, yaw)
         for row, i in enumerate(ids):
             self.randomization_drawn[i] = {
                 "object_pose": [float(xy[row, 0]), float(xy[row, 1]), float(yaw[row])],
@@ -216,6 +200,36 @@ class BoxEnv:
                 "initial_arm_q": arm[row].tolist(),
             }
 
+    def _set_object_params(self, ids: np.ndarray, half_size: np.ndarray | None,
+                           mass_kg: np.ndarray | None, friction_scale: np.ndarray | None) -> None:
+        """Per-env box half extents (n, 3) m, mass (n,) kg, friction scale (n,); None keeps."""
+        g, b = self._obj_geom, self._obj_body
+        if half_size is not None:
+            self._geom_size[ids, g] = half_size
+            self._geom_rbound[ids, g] = np.linalg.norm(half_size, axis=1)
+            self._geom_aabb[ids, g, 3:] = half_size
+            self.half_size[ids] = half_size
+        if mass_kg is not None:
+            self._body_mass[ids, b] = mass_kg
+            self._body_inertia[ids, b] = (
+                self._nominal["inertia"] * (mass_kg / self._nominal["mass"])[:, None])
+        if friction_scale is not None:
+            self._geom_friction[ids, g] = self._nominal["friction"] * friction_scale[:, None]
+
+    def _set_poses(self, ids: np.ndarray, arm_q: np.ndarray, xy: np.ndarray,
+                   yaw: np.ndarray) -> None:
+        """Arm joints (n, 7) rad and the box lying flat at (x, y) m with yaw rad, at rest."""
+        n = len(ids)
+        q = self._qpos[ids]
+        q[:, self._arm_qadr] = arm_q
+        o = self._obj_qadr
+        q[:, o:o + 2] = xy
+        q[:, o + 2] = TABLE_TOP_Z + self.half_size[ids, 2]
+        q[:, o + 3:o + 7] = np.stack(
+            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1)
+        self._qpos[ids] = q
+        self._qvel[ids] = 0.0
+
     # ----------------------------------------------------------------- direct control
     def place(self, ids: np.ndarray, arm_q: np.ndarray, object_pose: np.ndarray,
               mass_kg: np.ndarray | None = None, friction_scale: np.ndarray | None = None,
@@ -225,34 +239,14 @@ class BoxEnv:
         (n, 3) m and box half extents (n, 3) m."""
         ids = np.asarray(ids, dtype=int)
         self.reset(ids)
-        n = len(ids)
-        if half_size is not None:
-            g = self._obj_geom
-            self._geom_size[ids, g] = half_size
-            self._geom_rbound[ids, g] = np.linalg.norm(half_size, axis=1)
-            self._geom_aabb[ids, g, 3:] = half_size
-            self.half_size[ids] = half_size
-        q = self._qpos[ids]
-        q[:, self._arm_qadr] = arm_q
-        o = self._obj_qadr
-        q[:, o:o + 2] = object_pose[:, :2]
-        q[:, o + 2] = TABLE_TOP_Z + self.half_size[ids, 2]
-        yaw = object_pose[:, 2]
-        q[:, o + 3:o + 7] = np.stack(
-            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1)
-        self._qpos[ids] = q
+        self._set_object_params(ids, half_size, mass_kg, friction_scale)
+        self._set_poses(ids, arm_q, object_pose[:, :2], object_pose[:, 2])
         self._ctrl[ids, :7] = arm_q
-        if mass_kg is not None:
-            self._body_mass[ids, self._obj_body] = mass_kg
-            self._body_inertia[ids, self._obj_body] = (
-                self._nominal["inertia"] * (mass_kg / self._nominal["mass"])[:, None])
-        if friction_scale is not None:
-            self._geom_friction[ids, self._obj_geom] = (
-                self._nominal["friction"] * friction_scale[:, None])
         if goal is not None:
             self.goal[ids] = goal
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
 
     def physics_step(self, arm_targets: np.ndarray, finger_target: np.ndarray) -> None:
         """One physics step (no policy, no privileges) with joint targets (N, 7) rad and
