@@ -104,3 +104,16 @@ def test_untrained_policy_distills_nothing_exit_1(tmp_path):
     bad = subprocess.run([*cli, "distill", str(tmp_path / "missing.pt")], capture_output=True,
                          text=True, timeout=120)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_fr3_target_is_retimed_checked_and_a_libfranka_fixed_point(tmp_path):
+    out = tmp_path / "fr3.mcap"
+    dcfg = DistillConfig(episodes=4, replay_perturbations=1, seed=0, robot="fr3")
+    distill(pick_and_lift, cube_config("default"), dcfg, out, progress=False)
+    lib = read_library(out)
+    assert lib.provenance["robot"] == "fr3"
+    limits = load_limits("fr3")
+    traj = lib.most_robust()
+    export_franka_csv(traj, limits, tmp_path / "replay", lib.provenance)
+    for seg in traj.arm_segments:
+        assert np.max(np.abs(limit_with(seg.q, limits) - seg.q)) <= 1e-9
