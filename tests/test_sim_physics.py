@@ -116,3 +116,32 @@ def test_walls_block_the_box_in_pivot_grasp():
     moved = _push(env, (0.0, 0.7), steps=40)  # towards the +y edge at 0.25 m
     assert env.object_pos()[0, 1] < 0.25, "the wall must stop the box at the table edge"
     assert moved[1] > 0.1
+
+
+def _side_grasp(stage: int, delta_r: float) -> bool:
+    """Scripted side grasp of the wide box: hand turned so the fingers close vertically,
+    the lower finger passing below the box (through the table top), then lift to the goal."""
+    from privreal.tasks.config import ControlConfig
+
+    c = ControlConfig()
+    center, half = np.asarray(c.workspace_center_m), np.asarray(c.workspace_half_m)
+    env = make_env(stage=stage, delta_r=delta_r)
+    # Target TCP frame: approach along -y, fingers closing along z. As a rotation of the start
+    # orientation R0 by the rotation vector a * rot_range: a = (-0.770, -0.770, -0.770)
+    # (2 pi / 3 about -(1, 1, 1) / sqrt(3), which maps R0's columns onto the target's).
+    rot = np.full(3, -2 * np.pi / 3 / np.sqrt(3) / c.rot_range_rad)
+    goal = env.goal[0]
+    for pos, grip, steps in (((0.5, 0.16, 0.03), 1, 30), ((0.5, 0.035, 0.03), 1, 25),
+                             ((0.5, 0.035, 0.03), -1, 25), (tuple(goal), -1, 60)):
+        action = np.zeros((1, 9))
+        action[0, :3] = np.clip((np.asarray(pos) - center) / half, -1, 1)
+        action[0, 3:6], action[0, 6] = rot, grip
+        for _ in range(steps):
+            if env.step(action).success[0]:
+                return True
+    return False
+
+
+def test_relaxed_table_admits_the_side_grasp_that_the_real_table_blocks():
+    assert _side_grasp(stage=1, delta_r=0.3), "stage 1: the lower finger passes the table top"
+    assert not _side_grasp(stage=3, delta_r=0.0), "stage 3: the table blocks the lower finger"

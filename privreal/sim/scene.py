@@ -41,7 +41,7 @@ class SceneConfig:
     friction: float = 1.0
     walls: bool = False  # pivot-grasp: walls along the table edges block pushing off
     wall_height_m: float = 0.06
-    finger_kp: float = 1500.0  # N/m on the finger actuator (about 60 N at full error)
+    finger_kp: float = 1000.0  # N/m on the finger actuator (40 N at full error)
     # Start configuration, rad: the TCP 15 cm above the table at (0.5, 0), pointing down.
     # Closer to the box than Menagerie's home (TCP at 0.52 m), where the reaching term is flat.
     initial_arm_q: tuple[float, ...] = (0.0, 0.1513, 0.0, -2.398, 0.0, 2.5494, -0.7854)
@@ -106,6 +106,12 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         joint.damping = [sim["damping"], 0.0, 0.0]
     for name in FINGER_JOINTS:
         spec.joint(name).solref_limit = [0.002, 1.0]
+    # The URDF's <mimic> becomes a joint equality; the real hand couples its fingers
+    # mechanically, so make it stiff (default 0.02 s let a grasped box push one finger 2 mm
+    # past its limit while the other closed).
+    for eq in spec.equalities:
+        eq.solref = [0.002, 1.0]
+        eq.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
 
     for i, name in enumerate(ARM_JOINTS):
         joint = spec.joint(name)
