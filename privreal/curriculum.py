@@ -56,11 +56,6 @@ class Curriculum:
         return CurriculumState(stage=3, delta_r=0.0, alpha=c.alpha_min)
 
     @property
-    def force_active(self) -> bool:
-        """Whether the virtual force acts (stage 2, or stage 1 when configured)."""
-        return self.state.stage == 2 or (self.state.stage == 1 and self.cfg.force_in_stage1)
-
-    @property
     def success_rate(self) -> float | None:
         """Rate over the current window, None while the window is empty."""
         return sum(self._window) / len(self._window) if self._window else None

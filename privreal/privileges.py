@@ -21,14 +21,12 @@ def gate_open(
     return near & together
 
 
-def virtual_force(
-    action_xy: np.ndarray, gate: np.ndarray, active: np.ndarray, scale_n: np.ndarray
-) -> np.ndarray:
-    """World-frame force on the object's centre, (N, 3) N; zero where the gate is shut.
+def virtual_force(action_xy: np.ndarray, on: np.ndarray, scale_n: np.ndarray) -> np.ndarray:
+    """World-frame force on the object's centre, (N, 3) N; zero where `on` is False.
 
-    action_xy: (N, 2) in [-1, 1]; active: (N,) bool, stage allows the force; scale_n: (N,) N.
+    action_xy: (N, 2) in [-1, 1]; on: (N,) bool, the gate is open and the stage allows the
+    force; scale_n: (N,) N.
     """
     force = np.zeros((len(action_xy), 3))
-    on = gate & active
     force[on, :2] = action_xy[on] * scale_n[on, None]
     return force

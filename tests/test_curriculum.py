@@ -51,7 +51,7 @@ def test_no_stage2_goes_from_table_straight_to_stage3():
 
 def test_none_is_vanilla_ppo():
     cur = Curriculum("none", CFG)
-    assert cur.state.stage == 3 and not cur.force_active
+    assert cur.state.stage == 3
     assert drive(cur, rate=1.0) == [(3, 0.0, 0.06)]
 
 

@@ -129,9 +129,13 @@ class BoxEnv:
         self.step_finger_target: np.ndarray | None = None
         self.step_tcp_pos: np.ndarray | None = None
         self.step_object_pos: np.ndarray | None = None
+        # Orientation of the TCP in the nominal start pose (the keyframe, no joint offsets):
+        # the zero of the orientation action, the same for every seed and environment.
+        data = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, data, 0)
+        mujoco.mj_kinematics(m, data)
+        self._tcp_rot0 = data.site_xmat[self._tcp_site].reshape(3, 3).copy()
         self.reset(np.arange(n))
-        # Orientation of the TCP in the start pose: the zero of the orientation action.
-        self._tcp_rot0 = self._site_xmat[0, self._tcp_site].reshape(3, 3).copy()
 
     # ----------------------------------------------------------------- privileges
     def set_privileges(self, stage: int, delta_r: float, alpha: float, version: int) -> None:
@@ -313,7 +317,7 @@ class BoxEnv:
 
     # ----------------------------------------------------------------- step
     def _ik_targets(self, action: np.ndarray) -> np.ndarray:
-        """Joint targets (N, 7) rad from TCP deltas by damped least squares."""
+        """Joint targets (N, 7) rad toward the commanded TCP pose, by damped least squares."""
         c = self.cfg.control
         jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), self.tcp_pos())
         jac = np.concatenate([jacp, jacr], axis=1)[:, :, self._arm_dadr]  # (N, 6, 7)
@@ -354,8 +358,7 @@ class BoxEnv:
                               pc.delta_v_mps) & self._force_active()
         scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
         scale = np.broadcast_to(scale, self.alpha.shape)
-        self._xfrc[:, self._obj_body, :3] = virtual_force(
-            action[:, 7:9], self.gate, self._force_active(), scale)
+        self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, scale)
         self.tcp_prev = p_tcp
 
         if self.record:
