@@ -17,3 +17,7 @@ class CheckFailed(PrivrealError):
     """The command ran but its result failed its checks (exit 1)."""
 
     exit_code = 1
+
+
+class RetimeFailed(CheckFailed):
+    """A path could not be retimed within the limits (toppra or ruckig found no solution)."""

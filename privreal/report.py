@@ -53,12 +53,15 @@ def validate_library(
     rows = []
     for traj in library.trajectories:
         checks = run_checks(traj, limits, library.provenance)
-        ok = all(c["ok"] for c in checks.values() if is_hard(c))
+        # A trajectory without an arm segment gives the robot nothing to execute: not ok.
+        ok = bool(traj.arm_segments) and all(c["ok"] for c in checks.values() if is_hard(c))
         row = {"id": traj.id, "ok": ok, "checks": checks}
         if replay is not None:
             row["replay_success_rate"] = replay(traj)
         rows.append(row)
-    return {"ok": all(r["ok"] for r in rows), "robot": limits.name, "trajectories": rows}
+    # An empty library holds nothing a robot could run: it does not pass.
+    return {"ok": bool(rows) and all(r["ok"] for r in rows), "robot": limits.name,
+            "trajectories": rows}
 
 
 def format_table(report: dict) -> str:

@@ -107,8 +107,11 @@ def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
         if ckpt.exists() and (out / "metrics.csv").read_text().count("\n") >= 3:
             break
         time.sleep(0.2)
+    assert proc.poll() is None, "the first run must still be going when it is killed"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
+    with open(out / "metrics.csv") as f:
+        assert len(list(csv.DictReader(f))) < 6, "killed mid-run"
     result = run("train", "--num-envs", "8", "--iterations", "6", "--out", str(out),
                  "--eval-interval", "100", "--resume", str(out / "checkpoint.pt"))
     assert result.returncode == 0, result.stderr

@@ -24,11 +24,18 @@ def main() -> None:
     """Entry point: usage errors become one line on stderr and exit 2, like every bad input."""
     try:
         code = app(standalone_mode=False)
+    except typer.Abort:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
     except ClickException as exc:
         if not exc.format_message():  # no arguments: the help was printed
             sys.exit(exc.exit_code)
-        command = " ".join(a for a in sys.argv[1:2] if not a.startswith("-"))
-        hint = f"; see `privreal {command} --help`".replace("  ", " ")
+        words = []
+        for arg in sys.argv[1:3]:  # the command and a sub-command, up to the first option
+            if arg.startswith("-"):
+                break
+            words.append(arg)
+        hint = f"; see `{' '.join(['privreal', *words][:3])} --help`"
         typer.echo(f"error: {exc.format_message()}{hint}", err=True)
         sys.exit(exc.exit_code)
     sys.exit(code if isinstance(code, int) else 0)

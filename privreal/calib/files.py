@@ -17,6 +17,8 @@ def read_yaml_mapping(path: Path, what: str) -> dict:
         data = yaml.safe_load(Path(path).read_text())
     except OSError as exc:
         raise BadInput(f"cannot read {what} {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise BadInput(f"{what} {path} is not a text file (not UTF-8)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
@@ -32,6 +34,8 @@ def read_json_mapping(path: Path, what: str) -> dict:
         data = json.loads(Path(path).read_text())
     except OSError as exc:
         raise BadInput(f"cannot read {what} {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise BadInput(f"{what} {path} is not a text file (not UTF-8)") from None
     except json.JSONDecodeError as exc:
         raise BadInput(f"{what} {path} is not valid JSON (line {exc.lineno}: {exc.msg})") from None
     if not isinstance(data, dict):

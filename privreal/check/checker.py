@@ -39,7 +39,15 @@ def check_segment(
 
 
 def _worse(a: dict, b: dict) -> dict:
-    return b if b["worst"] > a["worst"] else a
+    """The worse of two results of one check: a failing one first, then the larger ratio
+    (NaN counts as infinitely bad, so it can never hide behind a passing result)."""
+    def badness(r: dict) -> tuple[bool, float]:
+        w = r["worst"]
+        if w is None:
+            return (not r["ok"], -float("inf"))
+        return (not r["ok"], float("inf") if w != w else w)
+
+    return b if badness(b) > badness(a) else a
 
 
 def check_trajectory(

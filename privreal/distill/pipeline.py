@@ -14,8 +14,8 @@ from privreal.distill.filter import FilterConfig, filter_rollouts
 from privreal.distill.replay import replay_trajectory
 from privreal.distill.rollout import Policy, Rollout, run_rollouts
 from privreal.distill.segment import PathPiece, segment_rollout
-from privreal.errors import CheckFailed
-from privreal.io.atomic import check_writable_dir
+from privreal.errors import CheckFailed, RetimeFailed
+from privreal.io.atomic import check_writable_target
 from privreal.io.library import write_library
 from privreal.retime import retime, smooth_and_reduce
 from privreal.robot.limits import RobotLimits, load_limits
@@ -52,7 +52,7 @@ def distill(policy: Policy, cfg: TaskConfig, dcfg: DistillConfig, out: Path,
     Raises CheckFailed (exit 1) when no rollout survives, writing nothing.
     """
     out = Path(out)
-    check_writable_dir(out.parent)
+    check_writable_target(out)
     limits = load_limits(dcfg.robot)
     start_q = np.asarray(cfg.scene.initial_arm_q if start_q is None else start_q, dtype=float)
     rollouts = run_rollouts(policy, cfg, dcfg.episodes, dcfg.seed, progress=progress)
@@ -62,7 +62,11 @@ def distill(policy: Policy, cfg: TaskConfig, dcfg: DistillConfig, out: Path,
     trajectories = []
     for r in tqdm(kept, desc="retime+check+replay", unit="traj", disable=not progress,
                   file=sys.stderr):
-        traj = _trajectory(r, start_q, cfg, dcfg, limits)
+        try:
+            traj = _trajectory(r, start_q, cfg, dcfg, limits)
+        except RetimeFailed:
+            dropped["retime_failed"] += 1
+            continue
         traj.checks = check_trajectory(traj, limits, TABLE_TOP_Z)
         # Hard (Franka "necessary") limits decide; recommended ones (torque, torque rate,
         # Cartesian) stay in the checks for validate to report.

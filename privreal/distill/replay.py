@@ -9,6 +9,7 @@ import hashlib
 
 import numpy as np
 
+from privreal.errors import BadInput
 from privreal.tasks.config import from_dict
 from privreal.tasks.env import BoxEnv
 from privreal.trajectory import ArmSegment, GripperAction, Trajectory
@@ -17,7 +18,20 @@ SETTLE_S = 0.3  # hold after each gripper action
 
 
 def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8) -> float:
-    """Fraction of 1 + perturbations replays that end in a valid success."""
+    """Fraction of 1 + perturbations replays that end in a valid success: the object held
+    between both pads, lifted, every joint within limits, and within the goal tolerance of
+    where the rollout brought it (the rollout stopped as soon as it entered the goal ball, so
+    its own goal sits at that ball's edge).
+
+    Needs what distill stores: the task config in the provenance, and per trajectory the
+    randomization drawn and the final object position (BadInput otherwise).
+    """
+    randomization = traj.info.get("randomization", {})
+    needed = ("object_mass_kg", "friction_scale", "object_half_size_m")
+    if ("task_config" not in provenance or "final_object_pos" not in traj.info
+            or any(k not in randomization for k in needed)):
+        raise BadInput(f"trajectory {traj.id} has no simulation record (task config, goal, "
+                       "randomization) to replay from; it was not made by privreal distill")
     base = from_dict(provenance["task_config"])
     cfg = base.replace(randomization=base.randomization.__class__(level="none"))
     n = 1 + perturbations
@@ -34,7 +48,7 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     friction[1:] *= rng.uniform(0.9, 1.1, size=perturbations)
     half = np.tile(info["randomization"]["object_half_size_m"], (n, 1))
     env.place(np.arange(n), np.tile(traj.start_q, (n, 1)), pose, mass, friction,
-              goal=np.tile(info["goal"], (n, 1)), half_size=half)
+              goal=np.tile(info["final_object_pos"], (n, 1)), half_size=half)
     dt = cfg.scene.timestep_s
     stride = int(round(dt / 1e-3))
     finger = np.full(n, 0.04)

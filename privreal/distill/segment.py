@@ -43,7 +43,10 @@ def segment_rollout(r: Rollout, start_q: np.ndarray, grasp_force_n: float,
                 steps.append(GripperAction("grasp", width_m=width, speed_mps=2 * finger_speed_mps,
                                            force_n=grasp_force_n))
             else:
-                steps.append(GripperAction("move", width_m=float(2 * r.finger_target[a]),
+                # Open to the widest the policy commanded in this open phase (the target at
+                # the flip itself has only just crossed half-open).
+                width = float(2 * r.finger_target[a:b].max())
+                steps.append(GripperAction("move", width_m=width,
                                            speed_mps=2 * finger_speed_mps))
         rows = r.q[a * r.substeps: b * r.substeps + 1]
         if len(rows) >= 2:

@@ -19,6 +19,15 @@ def check_writable_dir(directory: Path) -> None:
         raise BadInput(f"output folder {directory} is not writable; choose another --out")
 
 
+def check_writable_target(target: Path) -> None:
+    """Raise BadInput unless `target` can be written as a file (its folder is writable and it
+    is not itself a folder). Call it before long work whose result goes there."""
+    target = Path(target)
+    if target.is_dir():
+        raise BadInput(f"{target} is a folder; give a file name for the output")
+    check_writable_dir(target.parent)
+
+
 @contextlib.contextmanager
 def atomic_path(target: Path) -> Iterator[Path]:
     """Yield a temporary path in target's folder; rename it onto `target` on success.
@@ -26,7 +35,7 @@ def atomic_path(target: Path) -> Iterator[Path]:
     On any exception the temporary file is removed and `target` is left untouched.
     """
     target = Path(target)
-    check_writable_dir(target.parent)
+    check_writable_target(target)
     # The temporary name keeps the suffix: writers that pick a format by extension work.
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
                                dir=target.parent)

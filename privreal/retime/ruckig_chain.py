@@ -14,7 +14,7 @@ from itertools import accumulate
 import numpy as np
 import ruckig
 
-from privreal.errors import BadInput
+from privreal.errors import RetimeFailed
 
 
 @dataclasses.dataclass
@@ -109,7 +109,7 @@ def _solve(
     traj = ruckig.Trajectory(len(knots.q[k]))
     result = otg.calculate(inp, traj)
     if result != ruckig.Result.Working:
-        raise BadInput(f"ruckig failed towards knot {k} ({result}); lower the safety factor")
+        raise RetimeFailed(f"ruckig failed towards knot {k} ({result}); lower the safety factor")
     return traj
 
 

@@ -7,7 +7,7 @@ import toppra
 import toppra.algorithm
 import toppra.constraint
 
-from privreal.errors import BadInput
+from privreal.errors import RetimeFailed
 
 toppra.setup_logging("WARNING")
 
@@ -53,5 +53,5 @@ def time_optimal(
     )
     traj = algo.compute_trajectory(0.0, 0.0)
     if traj is None:
-        raise BadInput("toppra found no time parametrization; check the waypoints and limits")
+        raise RetimeFailed("toppra found no time parametrization; check the waypoints and limits")
     return traj

@@ -126,6 +126,6 @@ def load_limits(robot: str) -> RobotLimits:
 
 
 def sim_params() -> dict:
-    """Simulation gains and home pose from robots/panda.toml [sim]."""
+    """Simulation gains (kp, armature, damping) from robots/panda.toml [sim]."""
     with open(ROBOTS_DIR / "panda.toml", "rb") as f:
         return tomllib.load(f)["sim"]

@@ -40,8 +40,7 @@ def record_video(policy, cfg, episodes: int, seed: int, path: Path, width: int =
         state["renderer"].update_scene(data, camera=state["camera"])
         frames.append(state["renderer"].render().copy())
 
-    result = evaluate(policy, cfg, episodes, seed, max_envs=max(1, min(episodes, 16)),
-                      frames=grab)
+    result = evaluate(policy, cfg, episodes, seed, frames=grab)  # same episodes as plain play
     fps = int(round(1.0 / cfg.control_dt))
     with atomic_path(path) as tmp:
         imageio.mimsave(tmp, frames, format=path.suffix[1:].upper(), fps=fps)

@@ -189,12 +189,12 @@ def from_dict(raw: dict[str, Any]) -> TaskConfig:
     """Rebuild a TaskConfig from `to_dict()` output (as stored in a checkpoint)."""
 
     def build(cls, values: dict):
-        kwargs = {}
-        for field in dataclasses.fields(cls):
-            if field.name in values:
-                value = values[field.name]
-                kwargs[field.name] = tuple(value) if isinstance(value, list) else value
-        return cls(**kwargs)
+        names = {f.name for f in dataclasses.fields(cls)}
+        if set(values) != names:  # never fill in today's defaults silently
+            diff = sorted(set(values) ^ names)
+            raise BadInput(f"stored {cls.__name__} does not match this privreal ({diff}); "
+                           "it was made by another version")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
     sections = {name: build(cls, raw[name]) for name, cls in _SECTIONS.items()}
     return TaskConfig(task=raw["task"], episode_length_s=raw["episode_length_s"], **sections)
