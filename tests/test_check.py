@@ -165,3 +165,13 @@ def test_trajectory_worst_segment_and_start():
     assert checks["velocity"]["at"]["segment"] == 1
     traj.start_q = HOME + 1e-6
     assert failed(check_trajectory(traj, PANDA, table_z=0.0)) == {"start"}
+
+
+def test_stale_or_nan_stored_columns_fail_only_columns():
+    seg = move(0, 0.3, 1.0)
+    limits = load_limits("panda")
+    stale = ArmSegment(q=seg.q, dq=np.zeros_like(seg.dq), ddq=seg.ddq)  # dq never filled in
+    assert failed(check_segment(stale, limits, None)) == {"columns"}
+    nan = ArmSegment(q=seg.q, dq=seg.dq, ddq=seg.ddq.copy())
+    nan.ddq[len(nan.ddq) // 2, 3] = np.nan
+    assert failed(check_segment(nan, limits, None)) == {"columns"}

@@ -15,7 +15,8 @@ START_TOL_RAD = 1e-9  # start_q vs the first row, and each segment's start vs th
 # torque and torque rate are Franka's "recommended" conditions (its own controller shapes the
 # torque), and the Cartesian and elbow limits bind Cartesian motion generators, not joint ones.
 NECESSARY = frozenset(
-    {"position", "velocity", "acceleration", "jerk", "at_rest", "start", "self_collision", "table"}
+    {"position", "velocity", "acceleration", "jerk", "at_rest", "start", "self_collision",
+     "table", "columns"}
 )
 
 

@@ -59,4 +59,18 @@ def kinematic_checks(seg: ArmSegment, limits: RobotLimits, index: int) -> dict[s
         "jerk": worst_of(np.abs(dddq) / j_max, j_max, index),
         "elbow_velocity": worst_of(np.abs(dq[:, ELBOW_JOINT]) / elbow, elbow, index),
         "at_rest": rest,
+        "columns": _columns(seg, dq, ddq, limits, index),
     }
+
+
+def _columns(seg: ArmSegment, dq: np.ndarray, ddq: np.ndarray, limits: RobotLimits,
+             index: int) -> dict:
+    """The stored dq, ddq (exported as CSV columns) agree with the positions: within one
+    tick's worth of acceleration (for dq) or jerk (for ddq) of the backward differences, so
+    a file whose columns are stale, garbage or NaN cannot pass."""
+    tol_v = limits.ddq_max_effective * CONTROL_DT
+    tol_a = limits.dddq_max_effective * CONTROL_DT
+    with np.errstate(invalid="ignore"):
+        ratio = np.maximum(np.abs(seg.dq - dq) / tol_v, np.abs(seg.ddq - ddq) / tol_a)
+    ratio = np.nan_to_num(ratio, nan=np.inf)
+    return worst_of(ratio, {"dq_rad_s": tol_v.tolist(), "ddq_rad_s2": tol_a.tolist()}, index)
