@@ -8,13 +8,12 @@ setup:
 demo: setup
 	privreal demo
 
-test: setup
-	$(PYTHON) -m ruff check privreal cli tests benchmarks
+test: setup lint
 	$(PYTHON) -m pytest
 
 lint:
-	$(PYTHON) -m ruff check privreal cli tests benchmarks
-	$(PYTHON) -m ruff format --check privreal cli tests benchmarks
+	$(PYTHON) -m ruff check privreal cli tests benchmarks scripts
+	$(PYTHON) -m ruff format --check privreal cli tests benchmarks scripts
 
 bench:
 	$(PYTHON) benchmarks/sim_throughput.py

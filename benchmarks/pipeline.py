@@ -33,15 +33,28 @@ def main() -> None:
     rollout_s = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        summary = distill(pick_and_lift, cfg, DistillConfig(episodes=args.episodes),
-                          Path(tmp) / "traj.mcap", progress=False)
+        summary = distill(
+            pick_and_lift,
+            cfg,
+            DistillConfig(episodes=args.episodes),
+            Path(tmp) / "traj.mcap",
+            progress=False,
+        )
         distill_s = time.perf_counter() - t0
-    print(json.dumps({
-        "episodes": args.episodes, "successes": summary["successes"],
-        "trajectories": summary["trajectories"], "dropped": summary["dropped"],
-        "distill_s": round(distill_s, 1), "rollout_s": round(rollout_s, 1),
-        "distill_over_rollout": round(distill_s / rollout_s, 2), **measure(),
-    }))
+    print(
+        json.dumps(
+            {
+                "episodes": args.episodes,
+                "successes": summary["successes"],
+                "trajectories": summary["trajectories"],
+                "dropped": summary["dropped"],
+                "distill_s": round(distill_s, 1),
+                "rollout_s": round(rollout_s, 1),
+                "distill_over_rollout": round(distill_s / rollout_s, 2),
+                **measure(),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -47,15 +47,15 @@ def measure() -> dict:
         deviations.append(res.path_deviation_rad)
     per10 = 10.0 / motion
     return {
-                "paths": len(SEEDS),
-                "motion_s": round(motion, 3),
-                "retime_s_per_10s_segment": round(t_retime * per10, 4),
-                "validation_s_per_10s": round(t_check * per10, 4),
-                "duration_ratio": round(max(ratios), 5),
-                "duration_ratio_median": round(float(np.median(ratios)), 5),
-                "path_deviation_rad": float(f"{max(deviations):.3g}"),
-                "toppra_s_per_10s": round(t_toppra * per10, 4),
-                "retime_over_toppra_time": round(t_retime / t_toppra, 2),
+        "paths": len(SEEDS),
+        "motion_s": round(motion, 3),
+        "retime_s_per_10s_segment": round(t_retime * per10, 4),
+        "validation_s_per_10s": round(t_check * per10, 4),
+        "duration_ratio": round(max(ratios), 5),
+        "duration_ratio_median": round(float(np.median(ratios)), 5),
+        "path_deviation_rad": float(f"{max(deviations):.3g}"),
+        "toppra_s_per_10s": round(t_toppra * per10, 4),
+        "retime_over_toppra_time": round(t_retime / t_toppra, 2),
     }
 
 

@@ -75,14 +75,24 @@ def main() -> None:
     t1 = time.perf_counter()
     alg.update()
     t2 = time.perf_counter()
-    print(json.dumps({
-        "num_envs": args.num_envs, "substeps": cfg.control.substeps,
-        "timestep_s": cfg.scene.timestep_s,
-        "env_steps_per_s": round(env_sps, 1), "sim_s_per_s": round(env_sps * cfg.control_dt, 1),
-        "raw_env_steps_per_s": round(raw_sps, 1), "ratio": round(env_sps / raw_sps, 3),
-        "ppo_iteration": {"collect_s": round(t1 - t0, 3), "update_s": round(t2 - t1, 3),
-                          "env_steps": ppo.num_steps_per_env * args.num_envs},
-    }))
+    print(
+        json.dumps(
+            {
+                "num_envs": args.num_envs,
+                "substeps": cfg.control.substeps,
+                "timestep_s": cfg.scene.timestep_s,
+                "env_steps_per_s": round(env_sps, 1),
+                "sim_s_per_s": round(env_sps * cfg.control_dt, 1),
+                "raw_env_steps_per_s": round(raw_sps, 1),
+                "ratio": round(env_sps / raw_sps, 3),
+                "ppo_iteration": {
+                    "collect_s": round(t1 - t0, 3),
+                    "update_s": round(t2 - t1, 3),
+                    "env_steps": ppo.num_steps_per_env * args.num_envs,
+                },
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -89,8 +89,13 @@ class Curriculum:
                 s.stage = 3
         s.version += 1
         s.history.append(
-            {"iteration": iteration, "stage": s.stage, "delta_r": s.delta_r, "alpha": s.alpha,
-             "success_rate": rate}
+            {
+                "iteration": iteration,
+                "stage": s.stage,
+                "delta_r": s.delta_r,
+                "alpha": s.alpha,
+                "success_rate": rate,
+            }
         )
         self._window.clear()
         return True

@@ -60,8 +60,11 @@ def validate_library(
             row["replay_success_rate"] = replay(traj)
         rows.append(row)
     # An empty library holds nothing a robot could run: it does not pass.
-    return {"ok": bool(rows) and all(r["ok"] for r in rows), "robot": limits.name,
-            "trajectories": rows}
+    return {
+        "ok": bool(rows) and all(r["ok"] for r in rows),
+        "robot": limits.name,
+        "trajectories": rows,
+    }
 
 
 def format_table(report: dict) -> str:
@@ -89,8 +92,10 @@ def format_table(report: dict) -> str:
         for row in rows
     ]
     verdict = "all trajectories pass" if report["ok"] else "FAIL: over a hard limit"
-    lines.append(f"({report['robot']} limits; cells: worst fraction of the limit; "
-                 f"{FAIL_MARK} hard limit, {WARN_MARK} recommended limit; {verdict})")
+    lines.append(
+        f"({report['robot']} limits; cells: worst fraction of the limit; "
+        f"{FAIL_MARK} hard limit, {WARN_MARK} recommended limit; {verdict})"
+    )
     return "\n".join(line for line in lines if line)
 
 

@@ -21,9 +21,12 @@ def read(path: str) -> dict[str, list[float]]:
 
 
 def main(out: str, runs: list[str]) -> None:
-    panels = [("eval_success_rate", "success, no privileges"),
-              ("success_rate", "success (training, with privileges)"),
-              ("mean_reward", "mean episode return"), ("gate_open_fraction", "gate open")]
+    panels = [
+        ("eval_success_rate", "success, no privileges"),
+        ("success_rate", "success (training, with privileges)"),
+        ("mean_reward", "mean episode return"),
+        ("gate_open_fraction", "gate open"),
+    ]
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 10), sharex=True)
     for spec in runs:
         label, path = spec.split("=", 1)
@@ -31,12 +34,15 @@ def main(out: str, runs: list[str]) -> None:
         if not m:
             continue
         steps = [s / 1e6 for s in m["env_steps"]]
-        switches = [steps[i] for i in range(1, len(steps))
-                    if (m["stage"][i], m["delta_r"][i], m["alpha"][i])
-                    != (m["stage"][i - 1], m["delta_r"][i - 1], m["alpha"][i - 1])]
+        switches = [
+            steps[i]
+            for i in range(1, len(steps))
+            if (m["stage"][i], m["delta_r"][i], m["alpha"][i])
+            != (m["stage"][i - 1], m["delta_r"][i - 1], m["alpha"][i - 1])
+        ]
         for ax, (key, title) in zip(axes, panels, strict=True):
             pts = [(x, y) for x, y in zip(steps, m[key], strict=True) if y == y]  # drop NaN
-            line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], label=label)
+            (line,) = ax.plot([p[0] for p in pts], [p[1] for p in pts], label=label)
             for x in switches:
                 ax.axvline(x, color=line.get_color(), linestyle=":", linewidth=0.8)
             ax.set_ylabel(title, fontsize=8)

@@ -37,7 +37,7 @@ def septic_segment(
     ds = 140 * tau**3 - 420 * tau**4 + 420 * tau**5 - 140 * tau**6
     dds = 420 * tau**2 - 1680 * tau**3 + 2100 * tau**4 - 840 * tau**5
     q = q0 + s * d
-    q[-1 - HOLD_SAMPLES:] = q1
+    q[-1 - HOLD_SAMPLES :] = q1
     return ArmSegment(q=q, dq=ds * d / T, ddq=dds * d / T**2, payload_kg=payload_kg)
 
 
@@ -78,8 +78,9 @@ def regenerate(out_dir: Path) -> None:
     """Write out_dir/traj.mcap and its export out_dir/franka_csv/."""
     library = golden_library()
     write_library(out_dir / "traj.mcap", library)
-    export_franka_csv(library.trajectories[0], load_limits("panda"), out_dir / "franka_csv",
-                      library.provenance)
+    export_franka_csv(
+        library.trajectories[0], load_limits("panda"), out_dir / "franka_csv", library.provenance
+    )
 
 
 if __name__ == "__main__":

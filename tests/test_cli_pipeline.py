@@ -25,8 +25,9 @@ _spec.loader.exec_module(golden)
 
 
 def privreal(*args) -> subprocess.CompletedProcess:
-    return subprocess.run(["privreal", *map(str, args)], capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        ["privreal", *map(str, args)], capture_output=True, text=True, timeout=120
+    )
 
 
 def invoke(*args):
@@ -55,8 +56,11 @@ def libs(tmp_path_factory) -> dict[str, Path]:
     heavy = golden.golden_library().trajectories[0]
     heavy.id = "heavy_003"
     heavy.steps[2].payload_kg = 20.0  # torque over its (recommended) limit; kinematics fine
-    paths = {"good": folder / "good.mcap", "mixed": folder / "mixed.mcap",
-             "heavy": folder / "heavy.mcap"}
+    paths = {
+        "good": folder / "good.mcap",
+        "mixed": folder / "mixed.mcap",
+        "heavy": folder / "heavy.mcap",
+    }
     write_library(paths["good"], Library([good, slow], base.provenance))
     write_library(paths["mixed"], Library([good, slow, fast], base.provenance))
     write_library(paths["heavy"], Library([heavy], base.provenance))
@@ -80,7 +84,10 @@ def test_validate_json_reports_the_failing_trajectory(libs):
     report = json.loads(result.stdout)  # one JSON object, nothing else on stdout
     assert report["ok"] is False and report["robot"] == "panda"
     assert [(t["id"], t["ok"]) for t in report["trajectories"]] == [
-        ("golden_000", True), ("slow_001", True), ("fast_002", False)]
+        ("golden_000", True),
+        ("slow_001", True),
+        ("fast_002", False),
+    ]
     fast = report["trajectories"][2]["checks"]
     assert fast["acceleration"]["ok"] is False and fast["acceleration"]["worst"] > 1
     for checks in (t["checks"] for t in report["trajectories"]):
@@ -116,7 +123,10 @@ def test_export_default_is_the_most_robust_and_refuses_failures(libs, tmp_path):
     assert result.returncode == 0, result.stderr
     assert json.loads((out / "plan.json").read_text())["trajectory_id"] == "golden_000"
     assert sorted(p.name for p in out.iterdir()) == [
-        "plan.json", "segment_000.csv", "segment_001.csv"]
+        "plan.json",
+        "segment_000.csv",
+        "segment_001.csv",
+    ]
 
     refused = tmp_path / "refused"
     result = privreal("export", libs["mixed"], "--format", "franka-csv", "--out", refused)
@@ -127,21 +137,38 @@ def test_export_default_is_the_most_robust_and_refuses_failures(libs, tmp_path):
 
 def test_export_json_and_trajectory_choice(libs, tmp_path):
     out = tmp_path / "slow"
-    result = invoke("export", libs["mixed"], "--format", "franka-csv", "--trajectory",
-                    "slow_001", "--robot", "fr3", "--out", out, "--json")
+    result = invoke(
+        "export",
+        libs["mixed"],
+        "--format",
+        "franka-csv",
+        "--trajectory",
+        "slow_001",
+        "--robot",
+        "fr3",
+        "--out",
+        out,
+        "--json",
+    )
     assert result.exit_code == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["trajectory"] == "slow_001" and summary["robot"] == "fr3"
     assert [Path(p).name for p in summary["files"]] == [
-        "plan.json", "segment_000.csv", "segment_001.csv"]
+        "plan.json",
+        "segment_000.csv",
+        "segment_001.csv",
+    ]
     assert json.loads((out / "plan.json").read_text())["limits"]["name"] == "fr3"
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--format", "csv"], "unknown --format 'csv'"),
-    (["--format", "franka-csv", "--robot", "ur5"], "unknown robot 'ur5'"),
-    (["--format", "franka-csv", "--trajectory", "nope"], "no trajectory 'nope'"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--format", "csv"], "unknown --format 'csv'"),
+        (["--format", "franka-csv", "--robot", "ur5"], "unknown robot 'ur5'"),
+        (["--format", "franka-csv", "--trajectory", "nope"], "no trajectory 'nope'"),
+    ],
+)
 def test_export_bad_options_exit_2(libs, tmp_path, args, message):
     out = tmp_path / "out"
     result = invoke("export", libs["good"], *args, "--out", out)
@@ -153,8 +180,7 @@ def test_export_bad_options_exit_2(libs, tmp_path, args, message):
 def test_unwritable_outputs_exit_2(libs, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("")
-    result = privreal("export", libs["good"], "--format", "franka-csv", "--out",
-                      blocker / "out")
+    result = privreal("export", libs["good"], "--format", "franka-csv", "--out", blocker / "out")
     assert result.returncode == 2
     assert_one_line_error(result.stderr)
     result = invoke("validate", libs["good"], "--plot", blocker / "plot.png")
@@ -197,8 +223,9 @@ def test_bad_files_exit_2_with_one_line(bad, tmp_path, kind, cmd):
     assert result.stdout == "" and not out.exists()
 
 
-@pytest.mark.parametrize("kind", ["missing", "truncated_half", "bitflip_chunk_middle",
-                                  "other_tool"])
+@pytest.mark.parametrize(
+    "kind", ["missing", "truncated_half", "bitflip_chunk_middle", "other_tool"]
+)
 def test_bad_files_in_a_real_process(bad, tmp_path, kind):
     result = privreal("validate", bad[kind], "--json")
     assert result.returncode == 2 and result.stdout == ""

@@ -28,8 +28,20 @@ def assert_bad_input(result: subprocess.CompletedProcess) -> None:
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("train")
-    result = run("train", "--task", "push-grasp", "--num-envs", "8", "--iterations", "2",
-                 "--eval-interval", "1", "--out", str(out), "--json")
+    result = run(
+        "train",
+        "--task",
+        "push-grasp",
+        "--num-envs",
+        "8",
+        "--iterations",
+        "2",
+        "--eval-interval",
+        "1",
+        "--out",
+        str(out),
+        "--json",
+    )
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["iterations"] == 2
@@ -42,8 +54,18 @@ def test_train_writes_checkpoint_metrics_config_and_tensorboard(trained):
     with open(trained / "metrics.csv") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["iteration"]) for r in rows] == [0, 1]
-    for column in ("iteration", "env_steps", "mean_reward", "success_rate", "stage", "delta_r",
-                   "alpha", "steps_per_s", "gate_open_fraction", "eval_success_rate"):
+    for column in (
+        "iteration",
+        "env_steps",
+        "mean_reward",
+        "success_rate",
+        "stage",
+        "delta_r",
+        "alpha",
+        "steps_per_s",
+        "gate_open_fraction",
+        "eval_success_rate",
+    ):
         assert column in rows[0]
     assert int(rows[1]["env_steps"]) == 2 * 8 * 24
 
@@ -89,18 +111,36 @@ def test_corrupt_or_foreign_checkpoints_are_refused(tmp_path, trained):
     out = tmp_path / "out"
     assert_bad_input(run("train", "--resume", str(garbage), "--out", str(out)))
     assert not out.exists(), "nothing may be written for bad input"
-    other_task = run("train", "--task", "pivot-grasp", "--resume",
-                     str(trained / "checkpoint.pt"), "--out", str(out))
+    other_task = run(
+        "train",
+        "--task",
+        "pivot-grasp",
+        "--resume",
+        str(trained / "checkpoint.pt"),
+        "--out",
+        str(out),
+    )
     assert_bad_input(other_task)
     assert "push-grasp" in other_task.stderr
 
 
 def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
     out = tmp_path / "run"
-    args = [*PRIVREAL, "train", "--num-envs", "8", "--iterations", "6", "--out", str(out),
-            "--eval-interval", "100"]
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    args = [
+        *PRIVREAL,
+        "train",
+        "--num-envs",
+        "8",
+        "--iterations",
+        "6",
+        "--out",
+        str(out),
+        "--eval-interval",
+        "100",
+    ]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     deadline = time.time() + 240
     while time.time() < deadline:
         ckpt = out / "checkpoint.pt"
@@ -112,8 +152,19 @@ def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
     proc.wait()
     with open(out / "metrics.csv") as f:
         assert len(list(csv.DictReader(f))) < 6, "killed mid-run"
-    result = run("train", "--num-envs", "8", "--iterations", "6", "--out", str(out),
-                 "--eval-interval", "100", "--resume", str(out / "checkpoint.pt"))
+    result = run(
+        "train",
+        "--num-envs",
+        "8",
+        "--iterations",
+        "6",
+        "--out",
+        str(out),
+        "--eval-interval",
+        "100",
+        "--resume",
+        str(out / "checkpoint.pt"),
+    )
     assert result.returncode == 0, result.stderr
     with open(out / "metrics.csv") as f:
         iterations = [int(r["iteration"]) for r in csv.DictReader(f)]
@@ -130,8 +181,10 @@ def test_checkpoint_with_another_layout_is_refused(trained, tmp_path):
     raw["infos"]["layout"]["num_actions"] = 7
     other = tmp_path / "other_layout.pt"
     torch.save(raw, other)
-    for command in (["play", str(other)], ["distill", str(other), "--out",
-                                           str(tmp_path / "t.mcap")]):
+    for command in (
+        ["play", str(other)],
+        ["distill", str(other), "--out", str(tmp_path / "t.mcap")],
+    ):
         result = run(*command)
         assert_bad_input(result)
         assert "layout" in result.stderr
@@ -151,13 +204,15 @@ def test_distill_bad_inputs(trained, tmp_path):
 
 def test_play_video_renders_offscreen(trained, tmp_path):
     video = tmp_path / "play.gif"
-    result = run("play", str(trained / "checkpoint.pt"), "--episodes", "1", "--video",
-                 str(video), "--json")
+    result = run(
+        "play", str(trained / "checkpoint.pt"), "--episodes", "1", "--video", str(video), "--json"
+    )
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["frames"] > 10
     import imageio.v2 as imageio
 
     frames = imageio.mimread(video)
     assert len(frames) > 10 and frames[0].std() > 1.0, "frames must show the scene"
-    assert_bad_input(run("play", str(trained / "checkpoint.pt"), "--video",
-                         str(tmp_path / "play.avi")))
+    assert_bad_input(
+        run("play", str(trained / "checkpoint.pt"), "--video", str(tmp_path / "play.avi"))
+    )

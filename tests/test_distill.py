@@ -74,17 +74,29 @@ def test_same_seed_same_trajectories(library_path, tmp_path):
 
 def test_validate_and_export_cli_on_distilled_library(library_path, tmp_path):
     cli = [sys.executable, "-m", "privreal_cli"]
-    result = subprocess.run([*cli, "validate", str(library_path), "--replay", "--json"],
-                            capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [*cli, "validate", str(library_path), "--replay", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     report = json.loads(result.stdout)
-    hard_ok = all(c["ok"] for t in report["trajectories"] for c in t["checks"].values()
-                  if c.get("necessary", True))
+    hard_ok = all(
+        c["ok"]
+        for t in report["trajectories"]
+        for c in t["checks"].values()
+        if c.get("necessary", True)
+    )
     assert hard_ok
     rates = [t["replay_success_rate"] for t in report["trajectories"]]
     assert all(0.0 <= r <= 1.0 for r in rates) and max(rates) > 0.5, "replays from the file"
     out = tmp_path / "export"
-    result = subprocess.run([*cli, "export", str(library_path), "--format", "franka-csv",
-                             "--out", str(out)], capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [*cli, "export", str(library_path), "--format", "franka-csv", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     assert (out / "plan.json").is_file() and (out / "segment_000.csv").is_file()
 
@@ -92,17 +104,36 @@ def test_validate_and_export_cli_on_distilled_library(library_path, tmp_path):
 def test_untrained_policy_distills_nothing_exit_1(tmp_path):
     cli = [sys.executable, "-m", "privreal_cli"]
     run_dir = tmp_path / "run"
-    subprocess.run([*cli, "train", "--num-envs", "4", "--iterations", "1", "--out",
-                    str(run_dir), "--eval-interval", "100"], check=True, capture_output=True,
-                   timeout=300)
+    subprocess.run(
+        [
+            *cli,
+            "train",
+            "--num-envs",
+            "4",
+            "--iterations",
+            "1",
+            "--out",
+            str(run_dir),
+            "--eval-interval",
+            "100",
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     out = tmp_path / "traj.mcap"
-    result = subprocess.run([*cli, "distill", str(run_dir / "checkpoint.pt"), "--episodes", "2",
-                             "--out", str(out)], capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [*cli, "distill", str(run_dir / "checkpoint.pt"), "--episodes", "2", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 1
     assert "no rollout" in result.stderr and "Traceback" not in result.stderr
     assert not out.exists()
-    bad = subprocess.run([*cli, "distill", str(tmp_path / "missing.pt")], capture_output=True,
-                         text=True, timeout=120)
+    bad = subprocess.run(
+        [*cli, "distill", str(tmp_path / "missing.pt")], capture_output=True, text=True, timeout=120
+    )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
 
 

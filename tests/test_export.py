@@ -40,7 +40,8 @@ def test_export_matches_committed_golden_files(tmp_path):
     assert sorted(p.name for p in (tmp_path / "franka_csv").iterdir()) == committed
     for name in committed:
         assert (tmp_path / "franka_csv" / name).read_bytes() == (
-            GOLDEN / "franka_csv" / name).read_bytes(), f"{name} differs from tests/golden"
+            GOLDEN / "franka_csv" / name
+        ).read_bytes(), f"{name} differs from tests/golden"
 
 
 def test_export_of_the_committed_library_matches_too(tmp_path):
@@ -61,19 +62,33 @@ def test_layout(traj, tmp_path):
     assert plan["provenance"] == golden.golden_provenance()
     assert all(c["ok"] for c in plan["checks"].values())
     assert plan["steps"] == [
-        {"type": "arm", "csv": "segment_000.csv", "duration_s": 0.202, "samples": 203,
-         "payload_kg": 0.0},
-        {"type": "gripper", "action": "grasp", "width_m": 0.05, "speed_mps": 0.05,
-         "force_n": 20.0},
-        {"type": "arm", "csv": "segment_001.csv", "duration_s": 0.152, "samples": 153,
-         "payload_kg": 0.3},
+        {
+            "type": "arm",
+            "csv": "segment_000.csv",
+            "duration_s": 0.202,
+            "samples": 203,
+            "payload_kg": 0.0,
+        },
+        {"type": "gripper", "action": "grasp", "width_m": 0.05, "speed_mps": 0.05, "force_n": 20.0},
+        {
+            "type": "arm",
+            "csv": "segment_001.csv",
+            "duration_s": 0.152,
+            "samples": 153,
+            "payload_kg": 0.3,
+        },
         {"type": "gripper", "action": "move", "width_m": 0.08, "speed_mps": 0.1, "force_n": 0.0},
     ]
     previous_end = np.asarray(traj.start_q)
     for path, seg in zip(paths[1:], traj.arm_segments, strict=True):
         lines = path.read_text().splitlines()
-        assert lines[0] == CSV_HEADER == (
-            "t,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7")
+        assert (
+            lines[0]
+            == CSV_HEADER
+            == (
+                "t,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7"
+            )
+        )
         rows = [line.split(",") for line in lines[1:]]
         assert [r[0] for r in rows] == [f"{i / 1000:.3f}" for i in range(len(seg.q))]
         assert rows[1][0] == "0.001" and rows[-1][0] == f"{(len(seg.q) - 1) / 1000:.3f}"
@@ -88,8 +103,12 @@ def test_layout(traj, tmp_path):
 def compressed(seg: ArmSegment, factor: int) -> ArmSegment:
     """The same path `factor` times faster: velocity x factor, acceleration x factor^2."""
     idx = np.r_[np.arange(0, len(seg.q) - 1, factor), len(seg.q) - 1]
-    return ArmSegment(q=seg.q[idx], dq=seg.dq[idx] * factor, ddq=seg.ddq[idx] * factor**2,
-                      payload_kg=seg.payload_kg)
+    return ArmSegment(
+        q=seg.q[idx],
+        dq=seg.dq[idx] * factor,
+        ddq=seg.ddq[idx] * factor**2,
+        payload_kg=seg.payload_kg,
+    )
 
 
 def test_refuses_a_limit_violation_and_writes_nothing(traj, tmp_path):
@@ -100,10 +119,15 @@ def test_refuses_a_limit_violation_and_writes_nothing(traj, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("defect, check", [
-    ("start", "start"), ("chain", "start"), ("moving_start", "at_rest"),
-    ("moving_end", "at_rest"),
-])
+@pytest.mark.parametrize(
+    "defect, check",
+    [
+        ("start", "start"),
+        ("chain", "start"),
+        ("moving_start", "at_rest"),
+        ("moving_end", "at_rest"),
+    ],
+)
 def test_refuses_steps_that_do_not_chain_at_rest(traj, tmp_path, defect, check):
     first, second = traj.steps[0], traj.steps[2]
     if defect == "start":

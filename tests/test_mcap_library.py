@@ -41,14 +41,22 @@ def sample_library() -> Library:
         id="traj_001",
         object_pose=(0.1 + 0.2, -1e-17, np.pi),
         start_q=first.start_q,
-        steps=[GripperAction("move", 0.08, 0.1), odd_seg, GripperAction("grasp", 0.031, 0.02,
-                                                                         70.0)],
+        steps=[
+            GripperAction("move", 0.08, 0.1),
+            odd_seg,
+            GripperAction("grasp", 0.031, 0.02, 70.0),
+        ],
         checks={"velocity": {"ok": True, "worst": 0.93, "limit": [2.1, 2.2], "at": {"i": 3}}},
         replay_success_rate=None,
         info={"seed": 7, "note": "ünïcode", "events": [{"t": 0.25, "kind": "contact"}]},
     )
-    lone = Trajectory(id="t2", object_pose=(0.4, 0.1, 0.0), start_q=first.start_q,
-                      steps=[first.steps[2]], replay_success_rate=0.25)
+    lone = Trajectory(
+        id="t2",
+        object_pose=(0.4, 0.1, 0.0),
+        start_q=first.start_q,
+        steps=[first.steps[2]],
+        replay_success_rate=0.25,
+    )
     return Library(trajectories=[first, odd, lone], provenance=base.provenance)
 
 
@@ -60,7 +68,10 @@ def assert_same_library(a: Library, b: Library) -> None:
         assert ta.object_pose == tb.object_pose and isinstance(tb.object_pose, tuple)
         assert tb.start_q.dtype == np.float64 and ta.start_q.tobytes() == tb.start_q.tobytes()
         assert (ta.checks, ta.replay_success_rate, ta.info) == (
-            tb.checks, tb.replay_success_rate, tb.info)
+            tb.checks,
+            tb.replay_success_rate,
+            tb.info,
+        )
         assert len(ta.steps) == len(tb.steps)
         for sa, sb in zip(ta.steps, tb.steps, strict=True):
             assert type(sa) is type(sb)
@@ -95,8 +106,7 @@ def test_mcap_reader_with_crc_validation_reads_it(library_file):
     with open(library_file, "rb") as f:
         reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
-        assert {s.name for s in summary.schemas.values()} == {
-            "trajectory_msgs/msg/JointTrajectory"}
+        assert {s.name for s in summary.schemas.values()} == {"trajectory_msgs/msg/JointTrajectory"}
         assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
         assert "privreal" in {m.name for m in reader.iter_metadata()}
         seen = {}
@@ -125,8 +135,7 @@ def test_rosbags_reads_it_as_a_ros2_bag(library_file):
         starts = np.cumsum([0] + [(len(s.q) - 1) * 10**6 for s in traj.arm_segments[:-1]])
         assert [t for t, _ in msgs] == starts.tolist()  # segments back to back, 1 ms ticks
         for seg, (_, msg) in zip(traj.arm_segments, msgs, strict=True):
-            for name, field in (("q", "positions"), ("dq", "velocities"),
-                                ("ddq", "accelerations")):
+            for name, field in (("q", "positions"), ("dq", "velocities"), ("ddq", "accelerations")):
                 got_arr = np.stack([getattr(p, field) for p in msg.points])
                 assert got_arr.tobytes() == getattr(seg, name).tobytes()
 
@@ -183,13 +192,23 @@ def first_chunk(data: bytes) -> tuple[int, int]:
 
 def bad_files(src: Path, folder: Path) -> dict[str, Path]:
     data = src.read_bytes()
-    files = {"missing": folder / "missing.mcap", "empty": folder / "empty.mcap",
-             "text": folder / "notes.mcap", "other_tool": folder / "other.mcap"}
+    files = {
+        "missing": folder / "missing.mcap",
+        "empty": folder / "empty.mcap",
+        "text": folder / "notes.mcap",
+        "other_tool": folder / "other.mcap",
+    }
     files["empty"].write_bytes(b"")
     files["text"].write_text("hello, not an mcap\n")
     other_tool_mcap(files["other_tool"])
-    cuts = {"4": 4, "8": 8, "100": 100, "half": len(data) // 2, "tail30": len(data) - 30,
-            "tail1": len(data) - 1}
+    cuts = {
+        "4": 4,
+        "8": 8,
+        "100": 100,
+        "half": len(data) // 2,
+        "tail30": len(data) - 30,
+        "tail1": len(data) - 1,
+    }
     for label, n in cuts.items():
         files[f"truncated_{label}"] = folder / f"trunc_{label}.mcap"
         files[f"truncated_{label}"].write_bytes(data[:n])
@@ -204,9 +223,11 @@ def bad_files(src: Path, folder: Path) -> dict[str, Path]:
     return files
 
 
-BAD_KINDS = ["missing", "empty", "text", "other_tool"] + [
-    f"truncated_{n}" for n in ("4", "8", "100", "half", "tail30", "tail1")
-] + [f"bitflip_{where}" for where in ("chunk_middle", "chunk_end", "metadata")]
+BAD_KINDS = (
+    ["missing", "empty", "text", "other_tool"]
+    + [f"truncated_{n}" for n in ("4", "8", "100", "half", "tail30", "tail1")]
+    + [f"bitflip_{where}" for where in ("chunk_middle", "chunk_end", "metadata")]
+)
 
 
 @pytest.fixture(scope="module")

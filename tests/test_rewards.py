@@ -18,8 +18,18 @@ def test_terms_by_hand():
     prev = np.zeros((2, 9))
     dq = np.array([[1.0, 0, 0, 0, 0, 0, 0], [0.0] * 7])
     terms = rewards.weighted_terms(
-        cfg, dt, p_tcp=p_tcp, p_obj=p_obj, goal=goal, lowest_corner_z=lowest, table_z=0.0,
-        action=action, prev_action=prev, dq_arm=dq, success=np.array([False, True]))
+        cfg,
+        dt,
+        p_tcp=p_tcp,
+        p_obj=p_obj,
+        goal=goal,
+        lowest_corner_z=lowest,
+        table_z=0.0,
+        action=action,
+        prev_action=prev,
+        dq_arm=dq,
+        success=np.array([False, True]),
+    )
     # reach: 1 - tanh(0.1 / 0.1) = 1 - 0.761594 = 0.238406; at the box: 1.
     assert terms["reach"] == pytest.approx([0.238406 * dt, 1.0 * dt], rel=1e-5)
     assert terms["lift"] == pytest.approx([15 * dt, 0.0])

@@ -24,7 +24,7 @@ def make_env(stage: int, delta_r: float, alpha: float = 0.85, **privileges) -> B
 
 def move_object(env: BoxEnv, x: float, y: float) -> None:
     q = env._qpos[0].copy()
-    q[env._obj_qadr:env._obj_qadr + 2] = (x, y)
+    q[env._obj_qadr : env._obj_qadr + 2] = (x, y)
     env._qpos[0] = q
     env.batch.forward(stage=1)
 
@@ -101,7 +101,7 @@ def test_box_stood_on_end_is_not_lifted(task):
     o = env._obj_qadr
     half_x = env.half_size[0, 0]
     # Rotate 90 deg about y: the 15 cm extent becomes vertical; centre at 7.5 cm.
-    q[o:o + 7] = [0.6, 0.1, half_x, np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0]
+    q[o : o + 7] = [0.6, 0.1, half_x, np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0]
     env._qpos[0] = q
     env.batch.forward(stage=1)
     assert env.object_pos()[0, 2] > 0.07
@@ -131,8 +131,12 @@ def _side_grasp(stage: int, delta_r: float) -> bool:
     # (2 pi / 3 about -(1, 1, 1) / sqrt(3), which maps R0's columns onto the target's).
     rot = np.full(3, -2 * np.pi / 3 / np.sqrt(3) / c.rot_range_rad)
     goal = env.goal[0]
-    for pos, grip, steps in (((0.5, 0.16, 0.03), 1, 30), ((0.5, 0.035, 0.03), 1, 25),
-                             ((0.5, 0.035, 0.03), -1, 25), (tuple(goal), -1, 60)):
+    for pos, grip, steps in (
+        ((0.5, 0.16, 0.03), 1, 30),
+        ((0.5, 0.035, 0.03), 1, 25),
+        ((0.5, 0.035, 0.03), -1, 25),
+        (tuple(goal), -1, 60),
+    ):
         action = np.zeros((1, 9))
         action[0, :3] = np.clip((np.asarray(pos) - center) / half, -1, 1)
         action[0, 3:6], action[0, 6] = rot, grip

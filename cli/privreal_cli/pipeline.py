@@ -44,7 +44,8 @@ def distill(
     ] = None,
     robot: Annotated[str, typer.Option(help="Target robot: panda or fr3.")] = "panda",
     randomize: Annotated[str, typer.Option(help="Randomization: none, default, strong.")] = (
-        "default"),
+        "default"
+    ),
     start_q: Annotated[
         str | None, typer.Option(help="q1,...,q7 (rad) the first segment starts from.")
     ] = None,
@@ -71,20 +72,31 @@ def distill(
     cfg = ckpt_io.task_config_of(ckpt)
     rnd = dataclasses.replace(cfg.randomization, level=randomize)
     if object_pose is not None:
-        rnd = dataclasses.replace(rnd, object_pose_center=tuple(
-            parse_floats(object_pose, 3, "--object-pose")))
+        rnd = dataclasses.replace(
+            rnd, object_pose_center=tuple(parse_floats(object_pose, 3, "--object-pose"))
+        )
     cfg = cfg.replace(randomization=rnd)
-    provenance = {"checkpoint": str(checkpoint), "checkpoint_sha256": ckpt_io.sha256(checkpoint),
-                  "checkpoint_iteration": ckpt["infos"]["iteration"],
-                  "training_seed": ckpt["infos"]["seed"]}
-    summary = run_distill(ckpt_io.policy_from_checkpoint(ckpt), cfg,
-                          DistillConfig(episodes=episodes, seed=seed, robot=robot), out,
-                          start_q=q0, provenance=provenance)
+    provenance = {
+        "checkpoint": str(checkpoint),
+        "checkpoint_sha256": ckpt_io.sha256(checkpoint),
+        "checkpoint_iteration": ckpt["infos"]["iteration"],
+        "training_seed": ckpt["infos"]["seed"],
+    }
+    summary = run_distill(
+        ckpt_io.policy_from_checkpoint(ckpt),
+        cfg,
+        DistillConfig(episodes=episodes, seed=seed, robot=robot),
+        out,
+        start_q=q0,
+        provenance=provenance,
+    )
     if json_out:
         emit_json(summary)
     else:
-        log(f"{summary['successes']} of {summary['rollouts']} rollouts succeeded; wrote "
-            f"{summary['trajectories']} trajectories to {out}")
+        log(
+            f"{summary['successes']} of {summary['rollouts']} rollouts succeeded; wrote "
+            f"{summary['trajectories']} trajectories to {out}"
+        )
 
 
 # --- validate ---------------------------------------------------------------------------
@@ -135,9 +147,11 @@ def _replay_fn(provenance: dict):
 
 def _worst_id(report: dict) -> str:
     """The trajectory using the largest fraction of any limit."""
+
     def worst(row: dict) -> float:
-        return max((c["worst"] for c in row["checks"].values() if c["worst"] is not None),
-                   default=0.0)
+        return max(
+            (c["worst"] for c in row["checks"].values() if c["worst"] is not None), default=0.0
+        )
 
     return max(report["trajectories"], key=worst)["id"]
 
@@ -148,8 +162,12 @@ def _worst_id(report: dict) -> str:
 @command
 def export(
     file: FileArg,
-    out: Annotated[Path, typer.Option("--out", help="Output folder (new, empty, or a previous "
-                                                    "export, which is replaced).")],
+    out: Annotated[
+        Path,
+        typer.Option(
+            "--out", help="Output folder (new, empty, or a previous export, which is replaced)."
+        ),
+    ],
     fmt: Annotated[str, typer.Option("--format", help="Export format: franka-csv.")],
     trajectory: Annotated[
         str | None,
@@ -180,8 +198,15 @@ def export(
     if over:
         log(f"warning: over recommended limits (reported, not refused): {over}")
     if json_out:
-        emit_json({"ok": True, "trajectory": traj.id, "robot": limits.name, "out": str(out),
-                   "files": [str(p) for p in paths]})
+        emit_json(
+            {
+                "ok": True,
+                "trajectory": traj.id,
+                "robot": limits.name,
+                "out": str(out),
+                "files": [str(p) for p in paths],
+            }
+        )
 
 
 def _limits(robot: str | None, provenance: dict):

@@ -34,9 +34,18 @@ def train_command(
     from privreal.curriculum import Curriculum
 
     Curriculum(curriculum, task_config(task).privileges)  # validates the mode
-    summary = train(TrainSettings(task=task, curriculum=curriculum, num_envs=num_envs,
-                                  iterations=iterations, seed=seed, out=out, resume=resume,
-                                  eval_interval=eval_interval))
+    summary = train(
+        TrainSettings(
+            task=task,
+            curriculum=curriculum,
+            num_envs=num_envs,
+            iterations=iterations,
+            seed=seed,
+            out=out,
+            resume=resume,
+            eval_interval=eval_interval,
+        )
+    )
     if json_out:
         emit_json(summary)
     else:
@@ -71,8 +80,10 @@ def play_command(
     if json_out:
         emit_json(result)
     else:
-        typer.echo(f"{cfg.task}: success rate {result['success_rate']:.3f} over "
-                   f"{episodes} episodes, mean return {result['mean_return']:.2f}")
+        typer.echo(
+            f"{cfg.task}: success rate {result['success_rate']:.3f} over "
+            f"{episodes} episodes, mean return {result['mean_return']:.2f}"
+        )
 
 
 @command
@@ -96,21 +107,44 @@ def demo_command(
     from privreal.train.evaluate import evaluate
     from privreal.train.trainer import TrainSettings, train
 
-    summary = train(TrainSettings(task="push-grasp", curriculum="full", num_envs=64,
-                                  iterations=10, seed=0, out=out, eval_interval=5))
+    summary = train(
+        TrainSettings(
+            task="push-grasp",
+            curriculum="full",
+            num_envs=64,
+            iterations=10,
+            seed=0,
+            out=out,
+            eval_interval=5,
+        )
+    )
     ckpt = checkpoint.load(Path(summary["checkpoint"]))
-    played = evaluate(checkpoint.policy_from_checkpoint(ckpt), checkpoint.task_config_of(ckpt),
-                      episodes=8, seed=123)
+    played = evaluate(
+        checkpoint.policy_from_checkpoint(ckpt),
+        checkpoint.task_config_of(ckpt),
+        episodes=8,
+        seed=123,
+    )
     library_path = out / "cube_pick.mcap"
-    distilled = distill(pick_and_lift, cube_config("default"), DistillConfig(episodes=16),
-                        library_path, provenance={"policy": "privreal.tasks.scripted"})
+    distilled = distill(
+        pick_and_lift,
+        cube_config("default"),
+        DistillConfig(episodes=16),
+        library_path,
+        provenance={"policy": "privreal.tasks.scripted"},
+    )
     library = read_library(library_path)
     limits = load_limits("panda")
     report = validate_library(library, limits)
     best = library.most_robust()
     export_franka_csv(best, limits, out / "replay", library.provenance)
-    result = {"train": summary, "play": played, "distill": distilled,
-              "validate_ok": report["ok"], "export": str(out / "replay")}
+    result = {
+        "train": summary,
+        "play": played,
+        "distill": distilled,
+        "validate_ok": report["ok"],
+        "export": str(out / "replay"),
+    }
     if json_out:
         emit_json(result)
         return
@@ -122,4 +156,5 @@ def demo_command(
         f"distill (scripted cube pick): {distilled['successes']}/{distilled['rollouts']} "
         f"rollouts succeeded, {distilled['trajectories']} trajectories in {library_path}; "
         f"validate: {'all pass' if report['ok'] else 'FAIL'}; exported {best.id} "
-        f"(replay success {best.replay_success_rate:.2f}) to {out / 'replay'}")
+        f"(replay success {best.replay_success_rate:.2f}) to {out / 'replay'}"
+    )

@@ -15,8 +15,17 @@ START_TOL_RAD = 1e-9  # start_q vs the first row, and each segment's start vs th
 # torque and torque rate are Franka's "recommended" conditions (its own controller shapes the
 # torque), and the Cartesian and elbow limits bind Cartesian motion generators, not joint ones.
 NECESSARY = frozenset(
-    {"position", "velocity", "acceleration", "jerk", "at_rest", "start", "self_collision",
-     "table", "columns"}
+    {
+        "position",
+        "velocity",
+        "acceleration",
+        "jerk",
+        "at_rest",
+        "start",
+        "self_collision",
+        "table",
+        "columns",
+    }
 )
 
 
@@ -42,6 +51,7 @@ def check_segment(
 def _worse(a: dict, b: dict) -> dict:
     """The worse of two results of one check: a failing one first, then the larger ratio
     (NaN counts as infinitely bad, so it can never hide behind a passing result)."""
+
     def badness(r: dict) -> tuple[bool, float]:
         w = r["worst"]
         if w is None:

@@ -63,8 +63,9 @@ def kinematic_checks(seg: ArmSegment, limits: RobotLimits, index: int) -> dict[s
     }
 
 
-def _columns(seg: ArmSegment, dq: np.ndarray, ddq: np.ndarray, limits: RobotLimits,
-             index: int) -> dict:
+def _columns(
+    seg: ArmSegment, dq: np.ndarray, ddq: np.ndarray, limits: RobotLimits, index: int
+) -> dict:
     """The stored dq, ddq (exported as CSV columns) agree with the positions: within one
     tick's worth of acceleration (for dq) or jerk (for ddq) of the backward differences, so
     a file whose columns are stale, garbage or NaN cannot pass."""

@@ -48,8 +48,9 @@ def cartesian_checks(seg: ArmSegment, limits: RobotLimits, index: int) -> dict[s
     return out
 
 
-def joint_torques(seg: ArmSegment, dq: np.ndarray | None = None,
-                  ddq: np.ndarray | None = None) -> np.ndarray:
+def joint_torques(
+    seg: ArmSegment, dq: np.ndarray | None = None, ddq: np.ndarray | None = None
+) -> np.ndarray:
     """Joint torques (T, 7) Nm by inverse dynamics (RNEA, the segment's payload at the TCP)
     of q and its backward differences at 1 ms (computed here when dq, ddq are not given)."""
     if dq is None or ddq is None:

@@ -44,9 +44,15 @@ class DistillConfig:
     filter: FilterConfig = FilterConfig()
 
 
-def distill(policy: Policy, cfg: TaskConfig, dcfg: DistillConfig, out: Path,
-            start_q: np.ndarray | None = None, provenance: dict | None = None,
-            progress: bool = True) -> dict:
+def distill(
+    policy: Policy,
+    cfg: TaskConfig,
+    dcfg: DistillConfig,
+    out: Path,
+    start_q: np.ndarray | None = None,
+    provenance: dict | None = None,
+    progress: bool = True,
+) -> dict:
     """Run the whole pipeline and write `out` (traj.mcap). Returns the summary.
 
     Raises CheckFailed (exit 1) when no rollout survives, writing nothing.
@@ -60,8 +66,9 @@ def distill(policy: Policy, cfg: TaskConfig, dcfg: DistillConfig, out: Path,
     kept, dropped = filter_rollouts(rollouts, dcfg.filter)
     dropped = Counter(dropped)
     trajectories = []
-    for r in tqdm(kept, desc="retime+check+replay", unit="traj", disable=not progress,
-                  file=sys.stderr):
+    for r in tqdm(
+        kept, desc="retime+check+replay", unit="traj", disable=not progress, file=sys.stderr
+    ):
         try:
             traj = _trajectory(r, start_q, cfg, dcfg, limits)
         except RetimeFailed:
@@ -75,42 +82,62 @@ def distill(policy: Policy, cfg: TaskConfig, dcfg: DistillConfig, out: Path,
             dropped[f"check_{failed[0]}"] += 1
             continue
         trajectories.append(traj)
-    summary = {"rollouts": len(rollouts), "successes": successes, "dropped": dict(dropped),
-               "out": str(out)}
+    summary = {
+        "rollouts": len(rollouts),
+        "successes": successes,
+        "dropped": dict(dropped),
+        "out": str(out),
+    }
     if not trajectories:
         raise CheckFailed(
             f"no rollout produced a valid trajectory ({successes} of {len(rollouts)} rollouts "
             f"succeeded; dropped: {dict(dropped) or 'none'}); train the policy further or "
-            "distill more episodes")
+            "distill more episodes"
+        )
     prov = {
-        "privreal_version": __version__, "seed": dcfg.seed, "robot": dcfg.robot,
-        "limits": limits.to_dict(), "task": cfg.task, "task_config": cfg.to_dict(),
+        "privreal_version": __version__,
+        "seed": dcfg.seed,
+        "robot": dcfg.robot,
+        "limits": limits.to_dict(),
+        "task": cfg.task,
+        "task_config": cfg.to_dict(),
         "randomization": dataclasses.asdict(cfg.randomization),
-        "distill_config": dataclasses.asdict(dcfg), "start_q": start_q.tolist(),
-        "table_z_m": TABLE_TOP_Z, **(provenance or {}),
+        "distill_config": dataclasses.asdict(dcfg),
+        "start_q": start_q.tolist(),
+        "table_z_m": TABLE_TOP_Z,
+        **(provenance or {}),
     }
-    for traj in tqdm(trajectories, desc="replay", unit="traj", disable=not progress,
-                     file=sys.stderr):
+    for traj in tqdm(
+        trajectories, desc="replay", unit="traj", disable=not progress, file=sys.stderr
+    ):
         traj.replay_success_rate = replay_trajectory(traj, prov, dcfg.replay_perturbations)
     trajectories.sort(key=lambda t: -(t.replay_success_rate or 0.0))  # stable: ties by index
-    trajectories = trajectories[:dcfg.max_trajectories]
+    trajectories = trajectories[: dcfg.max_trajectories]
     write_library(out, Library(trajectories=trajectories, provenance=prov))
     summary["trajectories"] = len(trajectories)
-    summary["best"] = {"id": trajectories[0].id,
-                       "replay_success_rate": trajectories[0].replay_success_rate}
+    summary["best"] = {
+        "id": trajectories[0].id,
+        "replay_success_rate": trajectories[0].replay_success_rate,
+    }
     return summary
 
 
-def _trajectory(r: Rollout, start_q: np.ndarray, cfg: TaskConfig, dcfg: DistillConfig,
-                limits: RobotLimits) -> Trajectory:
+def _trajectory(
+    r: Rollout, start_q: np.ndarray, cfg: TaskConfig, dcfg: DistillConfig, limits: RobotLimits
+) -> Trajectory:
     steps = []
     retime_limits = dataclasses.replace(limits, dddq_max=limits.dddq_max * dcfg.jerk_scale)
     pieces = segment_rollout(r, start_q, dcfg.grasp_force_n, cfg.control.finger_speed_mps)
     current = start_q
     for piece in pieces:
         if isinstance(piece, PathPiece):
-            waypoints = piece.q if len(piece.q) <= 2 else smooth_and_reduce(
-                piece.q, piece.dt_s, dcfg.smoothing_cutoff_hz, dcfg.reduction_tolerance_rad)
+            waypoints = (
+                piece.q
+                if len(piece.q) <= 2
+                else smooth_and_reduce(
+                    piece.q, piece.dt_s, dcfg.smoothing_cutoff_hz, dcfg.reduction_tolerance_rad
+                )
+            )
             # Start exactly where the previous segment ended (ruckig lands within ~1e-8 rad).
             waypoints = np.vstack([current, waypoints[1:]])
             seg = retime(waypoints, retime_limits, dcfg.safety).segment
@@ -118,8 +145,13 @@ def _trajectory(r: Rollout, start_q: np.ndarray, cfg: TaskConfig, dcfg: DistillC
             steps.append(ArmSegment(q=seg.q, dq=seg.dq, ddq=seg.ddq, payload_kg=piece.payload_kg))
         else:
             steps.append(piece)
-    info = {"rollout": r.index, "goal": r.goal.tolist(), "randomization": r.randomization,
-            "max_table_force_n": r.max_table_force_n,
-            "final_object_pos": r.final_object_pos.tolist()}
-    return Trajectory(id=f"traj_{r.index:04d}", object_pose=r.object_pose, start_q=start_q,
-                      steps=steps, info=info)
+    info = {
+        "rollout": r.index,
+        "goal": r.goal.tolist(),
+        "randomization": r.randomization,
+        "max_table_force_n": r.max_table_force_n,
+        "final_object_pos": r.final_object_pos.tolist(),
+    }
+    return Trajectory(
+        id=f"traj_{r.index:04d}", object_pose=r.object_pose, start_q=start_q, steps=steps, info=info
+    )

@@ -28,10 +28,15 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     """
     randomization = traj.info.get("randomization", {})
     needed = ("object_mass_kg", "friction_scale", "object_half_size_m")
-    if ("task_config" not in provenance or "final_object_pos" not in traj.info
-            or any(k not in randomization for k in needed)):
-        raise BadInput(f"trajectory {traj.id} has no simulation record (task config, goal, "
-                       "randomization) to replay from; it was not made by privreal distill")
+    if (
+        "task_config" not in provenance
+        or "final_object_pos" not in traj.info
+        or any(k not in randomization for k in needed)
+    ):
+        raise BadInput(
+            f"trajectory {traj.id} has no simulation record (task config, goal, "
+            "randomization) to replay from; it was not made by privreal distill"
+        )
     base = from_dict(provenance["task_config"])
     cfg = base.replace(randomization=base.randomization.__class__(level="none"))
     n = 1 + perturbations
@@ -47,8 +52,15 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     mass[1:] *= rng.uniform(0.9, 1.1, size=perturbations)
     friction[1:] *= rng.uniform(0.9, 1.1, size=perturbations)
     half = np.tile(info["randomization"]["object_half_size_m"], (n, 1))
-    env.place(np.arange(n), np.tile(traj.start_q, (n, 1)), pose, mass, friction,
-              goal=np.tile(info["final_object_pos"], (n, 1)), half_size=half)
+    env.place(
+        np.arange(n),
+        np.tile(traj.start_q, (n, 1)),
+        pose,
+        mass,
+        friction,
+        goal=np.tile(info["final_object_pos"], (n, 1)),
+        half_size=half,
+    )
     dt = cfg.scene.timestep_s
     stride = int(round(dt / 1e-3))
     finger = np.full(n, 0.04)

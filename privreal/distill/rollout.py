@@ -40,8 +40,15 @@ class Rollout:
         return tuple(self.randomization["object_pose"])
 
 
-def run_rollouts(policy: Policy, cfg: TaskConfig, episodes: int, seed: int, nthread: int = 2,
-                 max_envs: int = 128, progress: bool = True) -> list[Rollout]:
+def run_rollouts(
+    policy: Policy,
+    cfg: TaskConfig,
+    episodes: int,
+    seed: int,
+    nthread: int = 2,
+    max_envs: int = 128,
+    progress: bool = True,
+) -> list[Rollout]:
     """`episodes` deterministic-policy episodes in stage-3 physics, each recorded."""
     out: list[Rollout] = []
     bar = tqdm(total=episodes, desc="rollouts", unit="ep", disable=not progress)
@@ -83,10 +90,20 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
     rollouts = []
     for i in range(n):
         q = np.concatenate(qs[i])
-        rollouts.append(Rollout(
-            index=first_index + i, success=bool(success[i]), q=q[:, :7], fingers=q[:, 7:9],
-            finger_target=np.array(targets[i]), tcp=np.array(tcps[i]), goal=goal[i],
-            dt_s=env.cfg.scene.timestep_s, substeps=env.cfg.control.substeps,
-            randomization=drawn[i], max_table_force_n=float(table_force[i]),
-            final_object_pos=final_obj[i]))
+        rollouts.append(
+            Rollout(
+                index=first_index + i,
+                success=bool(success[i]),
+                q=q[:, :7],
+                fingers=q[:, 7:9],
+                finger_target=np.array(targets[i]),
+                tcp=np.array(tcps[i]),
+                goal=goal[i],
+                dt_s=env.cfg.scene.timestep_s,
+                substeps=env.cfg.control.substeps,
+                randomization=drawn[i],
+                max_table_force_n=float(table_force[i]),
+                final_object_pos=final_obj[i],
+            )
+        )
     return rollouts

@@ -23,13 +23,15 @@ class PathPiece:
     payload_kg: float
 
 
-def segment_rollout(r: Rollout, start_q: np.ndarray, grasp_force_n: float,
-                    finger_speed_mps: float) -> list[PathPiece | GripperAction]:
+def segment_rollout(
+    r: Rollout, start_q: np.ndarray, grasp_force_n: float, finger_speed_mps: float
+) -> list[PathPiece | GripperAction]:
     """Steps: [start_q -> first pose], then arm paths separated by gripper actions."""
     closed = r.finger_target < HALF_OPEN_M  # per control step
     events = np.flatnonzero(np.diff(closed.astype(int))) + 1  # control steps where it flips
     steps: list[PathPiece | GripperAction] = [
-        PathPiece(q=np.vstack([start_q, r.q[0]]), dt_s=r.dt_s, payload_kg=0.0)]
+        PathPiece(q=np.vstack([start_q, r.q[0]]), dt_s=r.dt_s, payload_kg=0.0)
+    ]
     mass = r.randomization.get("object_mass_kg", 0.0)
     bounds = [0, *events.tolist(), len(closed)]
     holding = False
@@ -40,15 +42,20 @@ def segment_rollout(r: Rollout, start_q: np.ndarray, grasp_force_n: float,
                 # Width the fingers settled at after closing (end of this closed phase).
                 end_row = min(b * r.substeps, len(r.fingers) - 1)
                 width = float(r.fingers[end_row].sum())
-                steps.append(GripperAction("grasp", width_m=width, speed_mps=2 * finger_speed_mps,
-                                           force_n=grasp_force_n))
+                steps.append(
+                    GripperAction(
+                        "grasp",
+                        width_m=width,
+                        speed_mps=2 * finger_speed_mps,
+                        force_n=grasp_force_n,
+                    )
+                )
             else:
                 # Open to the widest the policy commanded in this open phase (the target at
                 # the flip itself has only just crossed half-open).
                 width = float(2 * r.finger_target[a:b].max())
-                steps.append(GripperAction("move", width_m=width,
-                                           speed_mps=2 * finger_speed_mps))
-        rows = r.q[a * r.substeps: b * r.substeps + 1]
+                steps.append(GripperAction("move", width_m=width, speed_mps=2 * finger_speed_mps))
+        rows = r.q[a * r.substeps : b * r.substeps + 1]
         if len(rows) >= 2:
             steps.append(PathPiece(q=rows, dt_s=r.dt_s, payload_kg=mass if holding else 0.0))
     return steps

@@ -37,8 +37,9 @@ def atomic_path(target: Path) -> Iterator[Path]:
     target = Path(target)
     check_writable_target(target)
     # The temporary name keeps the suffix: writers that pick a format by extension work.
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
-                               dir=target.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{target.name}.", suffix=f".tmp{target.suffix}", dir=target.parent
+    )
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)

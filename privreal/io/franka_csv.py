@@ -114,16 +114,25 @@ def _render(traj: Trajectory, limits: RobotLimits, provenance: dict, checks: dic
         if isinstance(step, ArmSegment):
             name = f"segment_{len(csvs):03d}.csv"
             csvs[name] = segment_csv(step)
-            steps.append({
-                "type": "arm",
-                "csv": name,
-                "duration_s": (len(step.q) - 1) / limits.control_rate_hz,
-                "samples": len(step.q),
-                "payload_kg": step.payload_kg,
-            })
+            steps.append(
+                {
+                    "type": "arm",
+                    "csv": name,
+                    "duration_s": (len(step.q) - 1) / limits.control_rate_hz,
+                    "samples": len(step.q),
+                    "payload_kg": step.payload_kg,
+                }
+            )
         else:
-            steps.append({"type": "gripper", "action": step.action, "width_m": step.width_m,
-                          "speed_mps": step.speed_mps, "force_n": step.force_n})
+            steps.append(
+                {
+                    "type": "gripper",
+                    "action": step.action,
+                    "width_m": step.width_m,
+                    "speed_mps": step.speed_mps,
+                    "force_n": step.force_n,
+                }
+            )
     plan = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,

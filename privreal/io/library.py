@@ -84,25 +84,37 @@ def write_library(path: Path | str, library: Library) -> None:
     with atomic_path(Path(path)) as tmp, open(tmp, "wb") as f:
         writer = Writer(f)
         writer.start(profile="ros2", library=f"privreal {__version__}")
-        writer.add_metadata("privreal", _sealed({
-            "format": FORMAT,
-            "format_version": FORMAT_VERSION,
-            "provenance": _dumps(library.provenance),
-            "trajectory_ids": _dumps([t.id for t in library.trajectories]),
-        }))
+        writer.add_metadata(
+            "privreal",
+            _sealed(
+                {
+                    "format": FORMAT,
+                    "format_version": FORMAT_VERSION,
+                    "provenance": _dumps(library.provenance),
+                    "trajectory_ids": _dumps([t.id for t in library.trajectories]),
+                }
+            ),
+        )
         schema = writer.register_schema(
             JOINT_TRAJECTORY, SchemaEncoding.ROS2, _msgdef(JOINT_TRAJECTORY).encode()
         )
         for traj in library.trajectories:
-            writer.add_metadata("privreal/trajectory", _sealed({
-                "id": traj.id, "trajectory": _dumps(_trajectory_doc(traj)),
-            }))
+            writer.add_metadata(
+                "privreal/trajectory",
+                _sealed(
+                    {
+                        "id": traj.id,
+                        "trajectory": _dumps(_trajectory_doc(traj)),
+                    }
+                ),
+            )
             channel = writer.register_channel(arm_topic(traj.id), MessageEncoding.CDR, schema)
             start_ns = 0
             for k, seg in enumerate(traj.arm_segments):
                 data = _typestore().serialize_cdr(_segment_msg(seg, start_ns), JOINT_TRAJECTORY)
-                writer.add_message(channel, log_time=start_ns, data=bytes(data),
-                                   publish_time=start_ns, sequence=k)
+                writer.add_message(
+                    channel, log_time=start_ns, data=bytes(data), publish_time=start_ns, sequence=k
+                )
                 start_ns += (len(seg.q) - 1) * TICK_NS
         writer.finish()
 
@@ -156,8 +168,15 @@ def _trajectory_doc(traj: Trajectory) -> dict:
             steps.append({"type": "arm", "segment": k, "payload_kg": step.payload_kg})
             k += 1
         else:
-            steps.append({"type": "gripper", "action": step.action, "width_m": step.width_m,
-                          "speed_mps": step.speed_mps, "force_n": step.force_n})
+            steps.append(
+                {
+                    "type": "gripper",
+                    "action": step.action,
+                    "width_m": step.width_m,
+                    "speed_mps": step.speed_mps,
+                    "force_n": step.force_n,
+                }
+            )
     return {
         "object_pose": list(traj.object_pose),
         "start_q": np.asarray(traj.start_q, dtype=np.float64).tolist(),
@@ -171,13 +190,20 @@ def _trajectory_doc(traj: Trajectory) -> dict:
 def _segment_msg(seg: ArmSegment, start_ns: int):
     """The rosbags JointTrajectory message of one segment (one point per 1 ms tick)."""
     types = _typestore().types
-    point, duration = types["trajectory_msgs/msg/JointTrajectoryPoint"], types[
-        "builtin_interfaces/msg/Duration"]
+    point, duration = (
+        types["trajectory_msgs/msg/JointTrajectoryPoint"],
+        types["builtin_interfaces/msg/Duration"],
+    )
     q, dq, ddq = (np.ascontiguousarray(a, dtype=np.float64) for a in (seg.q, seg.dq, seg.ddq))
     no_effort = np.empty(0)
     points = [
-        point(positions=q[i], velocities=dq[i], accelerations=ddq[i], effort=no_effort,
-              time_from_start=duration(*_sec_nanosec(i * TICK_NS)))
+        point(
+            positions=q[i],
+            velocities=dq[i],
+            accelerations=ddq[i],
+            effort=no_effort,
+            time_from_start=duration(*_sec_nanosec(i * TICK_NS)),
+        )
         for i in range(len(q))
     ]
     stamp = types["builtin_interfaces/msg/Time"](*_sec_nanosec(start_ns))
@@ -218,8 +244,9 @@ def read_library(path: Path | str) -> Library:
         trajectories = [_trajectory(d["id"], json.loads(d["trajectory"]), segments) for d in docs]
         provenance = json.loads(header["provenance"])
     except (KeyError, TypeError, IndexError, *_PARSE_ERRORS) as exc:
-        raise BadInput(f"{path} is a damaged privreal trajectory library ({_reason(exc)}); "
-                       f"{_MAKE_ONE} again") from None
+        raise BadInput(
+            f"{path} is a damaged privreal trajectory library ({_reason(exc)}); {_MAKE_ONE} again"
+        ) from None
     return Library(trajectories=trajectories, provenance=provenance)
 
 
@@ -253,8 +280,10 @@ def _read_records(path: Path, data: bytes):
                 footer = record
         _check_summary_crc(data, footer)
     except _PARSE_ERRORS as exc:
-        raise BadInput(f"{path} is not a privreal trajectory library: it is not a valid MCAP "
-                       f"file or is truncated or corrupt ({_reason(exc)}); {_MAKE_ONE}") from None
+        raise BadInput(
+            f"{path} is not a privreal trajectory library: it is not a valid MCAP "
+            f"file or is truncated or corrupt ({_reason(exc)}); {_MAKE_ONE}"
+        ) from None
     return metadata, schemas, channels, messages
 
 
@@ -263,7 +292,7 @@ def _check_summary_crc(data: bytes, footer: Footer | None) -> None:
     if footer is None or footer.summary_start == 0 or footer.summary_crc == 0:
         return
     end = len(data) - MAGIC_SIZE - 4
-    if footer.summary_start > end or zlib.crc32(data[footer.summary_start:end]) != (
+    if footer.summary_start > end or zlib.crc32(data[footer.summary_start : end]) != (
         footer.summary_crc
     ):
         raise ValueError("summary section CRC mismatch")
@@ -291,8 +320,9 @@ def _decode_segments(schemas, channels, messages) -> dict[str, list[ArmSegment]]
             raise ValueError(f"unexpected encoding of {channel.topic}")
         decoded = typestore.deserialize_cdr(msg.data, JOINT_TRAJECTORY)
         by_topic.setdefault(channel.topic, []).append((msg.sequence, _segment(decoded)))
-    return {topic: [s for _, s in sorted(segs, key=lambda x: x[0])]
-            for topic, segs in by_topic.items()}
+    return {
+        topic: [s for _, s in sorted(segs, key=lambda x: x[0])] for topic, segs in by_topic.items()
+    }
 
 
 def _segment(msg) -> ArmSegment:
@@ -320,8 +350,14 @@ def _trajectory(traj_id: str, doc: dict, segments: dict[str, list[ArmSegment]]) 
             seg.payload_kg = step["payload_kg"]
             steps.append(seg)
         elif step["type"] == "gripper":
-            steps.append(GripperAction(action=step["action"], width_m=step["width_m"],
-                                       speed_mps=step["speed_mps"], force_n=step["force_n"]))
+            steps.append(
+                GripperAction(
+                    action=step["action"],
+                    width_m=step["width_m"],
+                    speed_mps=step["speed_mps"],
+                    force_n=step["force_n"],
+                )
+            )
         else:
             raise ValueError(f"{traj_id}: unknown step type {step['type']!r}")
     if [s["segment"] for s in doc["steps"] if s["type"] == "arm"] != list(range(len(arm))):

@@ -52,8 +52,11 @@ class RobotLimits:
     def dq_max_effective(self) -> np.ndarray:
         """Constant velocity limit libfranka enforces, rad/s (Panda: 2.129003 ...)."""
         # libfranka: dq_max - eps - 3e-3 * (ddq_max - eps), e.g. J1 2.175 - 1e-3 - 0.044997.
-        return (self.dq_max - self.epsilon
-                - self.velocity_tolerance_factor * (self.ddq_max - self.epsilon))
+        return (
+            self.dq_max
+            - self.epsilon
+            - self.velocity_tolerance_factor * (self.ddq_max - self.epsilon)
+        )
 
     @property
     def ddq_max_effective(self) -> np.ndarray:

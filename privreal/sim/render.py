@@ -9,8 +9,9 @@ from privreal.errors import BadInput
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
 
-def record_video(policy, cfg, episodes: int, seed: int, path: Path, width: int = 480,
-                 height: int = 352) -> dict:
+def record_video(
+    policy, cfg, episodes: int, seed: int, path: Path, width: int = 480, height: int = 352
+) -> dict:
     """Evaluate like `evaluate` and write a video of environment 0 (MP4 or GIF, 25 fps)."""
     path = Path(path)
     if path.suffix not in VIDEO_SUFFIXES:
@@ -29,8 +30,10 @@ def record_video(policy, cfg, episodes: int, seed: int, path: Path, width: int =
             try:
                 state["renderer"] = mujoco.Renderer(env.model, height, width)
             except Exception as exc:  # no GL platform: say so rather than fake a video
-                raise BadInput(f"offscreen rendering is unavailable here ({exc}); "
-                               "install Mesa's EGL (libegl-mesa0) or drop --video") from None
+                raise BadInput(
+                    f"offscreen rendering is unavailable here ({exc}); "
+                    "install Mesa's EGL (libegl-mesa0) or drop --video"
+                ) from None
             state["data"] = mujoco.MjData(env.model)
             state["camera"] = _camera()
         data = state["data"]

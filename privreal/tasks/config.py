@@ -192,8 +192,10 @@ def from_dict(raw: dict[str, Any]) -> TaskConfig:
         names = {f.name for f in dataclasses.fields(cls)}
         if set(values) != names:  # never fill in today's defaults silently
             diff = sorted(set(values) ^ names)
-            raise BadInput(f"stored {cls.__name__} does not match this privreal ({diff}); "
-                           "it was made by another version")
+            raise BadInput(
+                f"stored {cls.__name__} does not match this privreal ({diff}); "
+                "it was made by another version"
+            )
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
     sections = {name: build(cls, raw[name]) for name, cls in _SECTIONS.items()}

@@ -17,9 +17,18 @@ from privreal.tasks import rewards
 from privreal.tasks.config import TaskConfig
 
 OBS_LAYOUT = (  # name, size: the policy observation, in order
-    ("arm_q", 7), ("arm_dq", 7), ("finger_q", 2), ("finger_dq", 2),
-    ("tcp_pos", 3), ("tcp_rot6", 6), ("obj_pos", 3), ("obj_rot6", 6),
-    ("obj_linvel", 3), ("obj_angvel", 3), ("goal", 3), ("obj_minus_tcp", 3),
+    ("arm_q", 7),
+    ("arm_dq", 7),
+    ("finger_q", 2),
+    ("finger_dq", 2),
+    ("tcp_pos", 3),
+    ("tcp_rot6", 6),
+    ("obj_pos", 3),
+    ("obj_rot6", 6),
+    ("obj_linvel", 3),
+    ("obj_angvel", 3),
+    ("goal", 3),
+    ("obj_minus_tcp", 3),
     ("last_action", 9),
 )
 CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1), ("stage", 3))
@@ -49,8 +58,9 @@ class BoxEnv:
     threads (the machine's cores); record: keep every physics step's arm+finger positions.
     """
 
-    def __init__(self, cfg: TaskConfig, num_envs: int, seed: int, nthread: int = 2,
-                 record: bool = False):
+    def __init__(
+        self, cfg: TaskConfig, num_envs: int, seed: int, nthread: int = 2, record: bool = False
+    ):
         self.cfg = cfg
         self.num_envs = num_envs
         self.model = build_model(cfg.scene)
@@ -75,10 +85,12 @@ class BoxEnv:
         obj_joint = m.joint("object")
         self._obj_qadr = m.jnt_qposadr[obj_joint.id]
         self._obj_dadr = m.jnt_dofadr[obj_joint.id]
-        self._finger_qadr = np.array([m.jnt_qposadr[m.joint(f"panda_finger_joint{i}").id]
-                                      for i in (1, 2)])
-        self._finger_dadr = np.array([m.jnt_dofadr[m.joint(f"panda_finger_joint{i}").id]
-                                      for i in (1, 2)])
+        self._finger_qadr = np.array(
+            [m.jnt_qposadr[m.joint(f"panda_finger_joint{i}").id] for i in (1, 2)]
+        )
+        self._finger_dadr = np.array(
+            [m.jnt_dofadr[m.joint(f"panda_finger_joint{i}").id] for i in (1, 2)]
+        )
         self._obj_body = m.body("object").id
         self._obj_geom = m.geom("object").id
         self._tcp_site = m.site("tcp").id
@@ -151,16 +163,22 @@ class BoxEnv:
         ids = np.asarray(ids, dtype=int)
         if len(ids) == 0:
             return
-        self.batch.reset(ids=ids, keyframe=np.zeros(len(ids), dtype=int),
-                         stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self.batch.reset(
+            ids=ids, keyframe=np.zeros(len(ids), dtype=int), stage=mujoco.mjtStage.mjSTAGE_NONE
+        )
         stage, delta_r, alpha, version = self._next
         self.stage[ids], self.delta_r[ids], self.alpha[ids], self.version[ids] = (
-            stage, delta_r, alpha, version)
+            stage,
+            delta_r,
+            alpha,
+            version,
+        )
         self._randomize(ids)
         self._mocap[ids, 0] = self._vt_offset - np.array([0.0, 0.0, 1.0]) * delta_r
         g = self.cfg.goal
         self.goal[ids] = self.rng.uniform(
-            [g.x_m[0], g.y_m[0], g.z_m[0]], [g.x_m[1], g.y_m[1], g.z_m[1]], size=(len(ids), 3))
+            [g.x_m[0], g.y_m[0], g.z_m[0]], [g.x_m[1], g.y_m[1], g.z_m[1]], size=(len(ids), 3)
+        )
         self.step_count[ids] = 0
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
@@ -204,8 +222,13 @@ class BoxEnv:
                 "initial_arm_q": arm[row].tolist(),
             }
 
-    def _set_object_params(self, ids: np.ndarray, half_size: np.ndarray | None,
-                           mass_kg: np.ndarray | None, friction_scale: np.ndarray | None) -> None:
+    def _set_object_params(
+        self,
+        ids: np.ndarray,
+        half_size: np.ndarray | None,
+        mass_kg: np.ndarray | None,
+        friction_scale: np.ndarray | None,
+    ) -> None:
         """Per-env box half extents (n, 3) m, mass (n,) kg, friction scale (n,); None keeps."""
         g, b = self._obj_geom, self._obj_body
         if half_size is not None:
@@ -216,28 +239,38 @@ class BoxEnv:
         if mass_kg is not None:
             self._body_mass[ids, b] = mass_kg
             self._body_inertia[ids, b] = (
-                self._nominal["inertia"] * (mass_kg / self._nominal["mass"])[:, None])
+                self._nominal["inertia"] * (mass_kg / self._nominal["mass"])[:, None]
+            )
         if friction_scale is not None:
             self._geom_friction[ids, g] = self._nominal["friction"] * friction_scale[:, None]
 
-    def _set_poses(self, ids: np.ndarray, arm_q: np.ndarray, xy: np.ndarray,
-                   yaw: np.ndarray) -> None:
+    def _set_poses(
+        self, ids: np.ndarray, arm_q: np.ndarray, xy: np.ndarray, yaw: np.ndarray
+    ) -> None:
         """Arm joints (n, 7) rad and the box lying flat at (x, y) m with yaw rad, at rest."""
         n = len(ids)
         q = self._qpos[ids]
         q[:, self._arm_qadr] = arm_q
         o = self._obj_qadr
-        q[:, o:o + 2] = xy
+        q[:, o : o + 2] = xy
         q[:, o + 2] = TABLE_TOP_Z + self.half_size[ids, 2]
-        q[:, o + 3:o + 7] = np.stack(
-            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1)
+        q[:, o + 3 : o + 7] = np.stack(
+            [np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)], axis=1
+        )
         self._qpos[ids] = q
         self._qvel[ids] = 0.0
 
     # ----------------------------------------------------------------- direct control
-    def place(self, ids: np.ndarray, arm_q: np.ndarray, object_pose: np.ndarray,
-              mass_kg: np.ndarray | None = None, friction_scale: np.ndarray | None = None,
-              goal: np.ndarray | None = None, half_size: np.ndarray | None = None) -> None:
+    def place(
+        self,
+        ids: np.ndarray,
+        arm_q: np.ndarray,
+        object_pose: np.ndarray,
+        mass_kg: np.ndarray | None = None,
+        friction_scale: np.ndarray | None = None,
+        goal: np.ndarray | None = None,
+        half_size: np.ndarray | None = None,
+    ) -> None:
         """Reset `ids` to a given arm configuration (n, 7) rad and object pose (n, 3) as
         (x m, y m, yaw rad), with optional object mass (n,) kg, friction scale (n,), goal
         (n, 3) m and box half extents (n, 3) m."""
@@ -273,7 +306,7 @@ class BoxEnv:
         return self._qpos[:, self._arm_qadr]
 
     def object_pos(self) -> np.ndarray:
-        return self._qpos[:, self._obj_qadr:self._obj_qadr + 3]
+        return self._qpos[:, self._obj_qadr : self._obj_qadr + 3]
 
     def tcp_pos(self) -> np.ndarray:
         return self._site_xpos[:, self._tcp_site]
@@ -289,8 +322,13 @@ class BoxEnv:
     def pad_contacts(self) -> np.ndarray:
         """(N, 2) contact counts of the left and right finger pads with the object."""
         s = self._sensor
-        return np.stack([s[:, self._sensor_adr["leftfinger_pad_object"]],
-                         s[:, self._sensor_adr["rightfinger_pad_object"]]], axis=1)
+        return np.stack(
+            [
+                s[:, self._sensor_adr["leftfinger_pad_object"]],
+                s[:, self._sensor_adr["rightfinger_pad_object"]],
+            ],
+            axis=1,
+        )
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         """Policy (N, 57) and critic (N, 65) observations, fresh arrays."""
@@ -299,10 +337,18 @@ class BoxEnv:
         tcp_rot = self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
         obj_rot = self._object_rot()
         parts = [
-            q[:, self._arm_qadr], v[:, self._arm_dadr], q[:, self._finger_qadr],
-            v[:, self._finger_dadr], self.tcp_pos(), tcp_rot[:, :, :2].reshape(-1, 6),
-            self.object_pos(), obj_rot[:, :, :2].reshape(-1, 6), v[:, od:od + 3],
-            v[:, od + 3:od + 6], self.goal, self.object_pos() - self.tcp_pos(),
+            q[:, self._arm_qadr],
+            v[:, self._arm_dadr],
+            q[:, self._finger_qadr],
+            v[:, self._finger_dadr],
+            self.tcp_pos(),
+            tcp_rot[:, :, :2].reshape(-1, 6),
+            self.object_pos(),
+            obj_rot[:, :, :2].reshape(-1, 6),
+            v[:, od : od + 3],
+            v[:, od + 3 : od + 6],
+            self.goal,
+            self.object_pos() - self.tcp_pos(),
             self.prev_action,
         ]
         obs = np.concatenate(parts, axis=1)
@@ -311,8 +357,16 @@ class BoxEnv:
             obs = obs + self.rng.normal(0.0, noise, size=obs.shape)
         stage_onehot = np.eye(3)[self.stage - 1]
         critic = np.concatenate(
-            [obs, np.minimum(self.pad_contacts(), 1.0), self.delta_r[:, None],
-             self.alpha[:, None], self.gate[:, None].astype(float), stage_onehot], axis=1)
+            [
+                obs,
+                np.minimum(self.pad_contacts(), 1.0),
+                self.delta_r[:, None],
+                self.alpha[:, None],
+                self.gate[:, None].astype(float),
+                stage_onehot,
+            ],
+            axis=1,
+        )
         return obs, critic
 
     # ----------------------------------------------------------------- step
@@ -322,7 +376,8 @@ class BoxEnv:
         jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), self.tcp_pos())
         jac = np.concatenate([jacp, jacr], axis=1)[:, :, self._arm_dadr]  # (N, 6, 7)
         target_pos = np.asarray(c.workspace_center_m) + action[:, 0:3] * np.asarray(
-            c.workspace_half_m)
+            c.workspace_half_m
+        )
         dp = target_pos - self.tcp_pos()
         dp *= np.minimum(1.0, c.max_pos_step_m / (np.linalg.norm(dp, axis=1) + 1e-9))[:, None]
         target_rot = _rodrigues(action[:, 3:6] * c.rot_range_rad) @ self._tcp_rot0
@@ -351,11 +406,13 @@ class BoxEnv:
         self._ctrl[:, 7] = self.finger_target
 
         p_obj, p_tcp = self.object_pos().copy(), self.tcp_pos().copy()
-        v_obj = self._qvel[:, self._obj_dadr:self._obj_dadr + 3].copy()
+        v_obj = self._qvel[:, self._obj_dadr : self._obj_dadr + 3].copy()
         v_tcp = (p_tcp - self.tcp_prev) / self.dt
         pc = cfg.privileges
-        self.gate = gate_open(p_obj, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m,
-                              pc.delta_v_mps) & self._force_active()
+        self.gate = (
+            gate_open(p_obj, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m, pc.delta_v_mps)
+            & self._force_active()
+        )
         scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
         scale = np.broadcast_to(scale, self.alpha.shape)
         self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, scale)
@@ -373,18 +430,27 @@ class BoxEnv:
         success = self._success()
         p_obj, p_tcp = self.object_pos(), self.tcp_pos()
         terms = rewards.weighted_terms(
-            cfg.reward, self.dt, p_tcp=p_tcp, p_obj=p_obj, goal=self.goal,
-            lowest_corner_z=self.lowest_corner_z(), table_z=TABLE_TOP_Z, action=action,
-            prev_action=self.prev_action, dq_arm=self._qvel[:, self._arm_dadr],
-            success=success)
+            cfg.reward,
+            self.dt,
+            p_tcp=p_tcp,
+            p_obj=p_obj,
+            goal=self.goal,
+            lowest_corner_z=self.lowest_corner_z(),
+            table_z=TABLE_TOP_Z,
+            action=action,
+            prev_action=self.prev_action,
+            dq_arm=self._qvel[:, self._arm_dadr],
+            success=success,
+        )
         reward = sum(terms.values())
         self.prev_action = action
         fell = p_obj[:, 2] < FALL_Z
         diverged = ~np.isfinite(self._qpos).all(axis=1)
         terminated = success | fell | diverged
         truncated = (self.step_count >= self.max_steps) & ~terminated
-        force = self._sensor[:, self._sensor_adr["robot_table"] + 1:
-                             self._sensor_adr["robot_table"] + 4]
+        force = self._sensor[
+            :, self._sensor_adr["robot_table"] + 1 : self._sensor_adr["robot_table"] + 4
+        ]
         table_force = np.linalg.norm(force, axis=1)
         finished_versions = self.version.copy()
         if self.record:
@@ -397,8 +463,18 @@ class BoxEnv:
             self.reset(done)
             obs_new, critic_new = self.observe()
             obs[done], critic[done] = obs_new[done], critic_new[done]
-        return StepResult(obs, critic, np.nan_to_num(reward), terminated, truncated, success,
-                          terms, self.gate.copy(), table_force, finished_versions)
+        return StepResult(
+            obs,
+            critic,
+            np.nan_to_num(reward),
+            terminated,
+            truncated,
+            success,
+            terms,
+            self.gate.copy(),
+            table_force,
+            finished_versions,
+        )
 
     def _success(self) -> np.ndarray:
         """Physically valid success: at the goal, between both pads, all joints in limits."""

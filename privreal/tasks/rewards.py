@@ -56,9 +56,11 @@ def weighted_terms(
     return {
         "reach": cfg.reach * dt * reaching(p_tcp, p_obj, cfg.reach_std_m),
         "lift": cfg.lift * dt * is_lifted,
-        "goal_coarse": cfg.goal_coarse * dt
+        "goal_coarse": cfg.goal_coarse
+        * dt
         * goal_tracking(p_obj, goal, is_lifted, cfg.goal_coarse_std_m),
-        "goal_fine": cfg.goal_fine * dt
+        "goal_fine": cfg.goal_fine
+        * dt
         * goal_tracking(p_obj, goal, is_lifted, cfg.goal_fine_std_m),
         "action_rate": cfg.action_rate * dt * action_rate(action, prev_action),
         "joint_vel": cfg.joint_vel * dt * joint_velocity(dq_arm),

@@ -27,8 +27,11 @@ FORMAT = "privreal-checkpoint/1"
 
 def layout() -> dict:
     """Observation and action layout of this version; a checkpoint must match it."""
-    return {"policy": [list(x) for x in OBS_LAYOUT], "critic_extras": [list(x) for x in
-            CRITIC_EXTRAS], "num_actions": 9}
+    return {
+        "policy": [list(x) for x in OBS_LAYOUT],
+        "critic_extras": [list(x) for x in CRITIC_EXTRAS],
+        "num_actions": 9,
+    }
 
 
 def save(path: Path, saved: dict) -> None:
@@ -52,8 +55,16 @@ def load(path: Path, task: str | None = None) -> dict:
         raise BadInput(f"checkpoint {path} does not exist")
     try:
         raw = torch.load(path, weights_only=False, map_location="cpu")
-    except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, OSError,
-            ValueError, AttributeError, ModuleNotFoundError) as exc:
+    except (
+        RuntimeError,
+        EOFError,
+        pickle.UnpicklingError,
+        zipfile.BadZipFile,
+        OSError,
+        ValueError,
+        AttributeError,
+        ModuleNotFoundError,
+    ) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BadInput(f"{path} is not a readable checkpoint ({reason[:120]})") from None
     infos = raw.get("infos") if isinstance(raw, dict) else None
@@ -62,8 +73,10 @@ def load(path: Path, task: str | None = None) -> dict:
     if task is not None and infos["task"] != task:
         raise BadInput(f"{path} was trained on task {infos['task']!r}, not {task!r}")
     if infos.get("layout") != layout():
-        raise BadInput(f"{path} has an observation/action layout that this privreal "
-                       f"{__version__} does not use; retrain it with this version")
+        raise BadInput(
+            f"{path} has an observation/action layout that this privreal "
+            f"{__version__} does not use; retrain it with this version"
+        )
     return raw
 
 
@@ -83,8 +96,13 @@ def policy_from_checkpoint(ckpt: dict):
     dim = sum(size for _, size in OBS_LAYOUT)
     dummy = TensorDict({"policy": torch.zeros(1, dim)}, batch_size=[1])
     cfg = ppo.runner_cfg()["actor"]
-    actor = MLPModel(dummy, {"actor": ["policy"]}, "actor", 9,
-                     **{k: v for k, v in cfg.items() if k != "class_name"})
+    actor = MLPModel(
+        dummy,
+        {"actor": ["policy"]},
+        "actor",
+        9,
+        **{k: v for k, v in cfg.items() if k != "class_name"},
+    )
     actor.load_state_dict(ckpt["actor_state_dict"])
     actor.eval()
     return policy_fn(actor)
@@ -95,18 +113,33 @@ def policy_fn(actor: MLPModel):
 
     def act(obs: np.ndarray) -> np.ndarray:
         with torch.inference_mode():
-            td = TensorDict({"policy": torch.tensor(obs, dtype=torch.float32)},
-                            batch_size=[len(obs)])
+            td = TensorDict(
+                {"policy": torch.tensor(obs, dtype=torch.float32)}, batch_size=[len(obs)]
+            )
             return actor(td).numpy().astype(float)
 
     return act
 
 
-def infos_for(task_cfg: TaskConfig, ppo: PPOConfig, curriculum_state: dict, seed: int,
-              iteration: int, env_steps: int, rng: dict) -> dict:
+def infos_for(
+    task_cfg: TaskConfig,
+    ppo: PPOConfig,
+    curriculum_state: dict,
+    seed: int,
+    iteration: int,
+    env_steps: int,
+    rng: dict,
+) -> dict:
     return {
-        "format": FORMAT, "version": __version__, "task": task_cfg.task,
-        "task_config": task_cfg.to_dict(), "layout": layout(),
-        "ppo": dataclasses.asdict(ppo), "curriculum": curriculum_state, "seed": seed,
-        "iteration": iteration, "env_steps": env_steps, "rng": rng,
+        "format": FORMAT,
+        "version": __version__,
+        "task": task_cfg.task,
+        "task_config": task_cfg.to_dict(),
+        "layout": layout(),
+        "ppo": dataclasses.asdict(ppo),
+        "curriculum": curriculum_state,
+        "seed": seed,
+        "iteration": iteration,
+        "env_steps": env_steps,
+        "rng": rng,
     }

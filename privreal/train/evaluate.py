@@ -10,8 +10,15 @@ from privreal.tasks.env import BoxEnv
 Policy = Callable[[np.ndarray], np.ndarray]
 
 
-def evaluate(policy: Policy, cfg: TaskConfig, episodes: int, seed: int, nthread: int = 2,
-             max_envs: int = 128, frames: Callable[[BoxEnv], None] | None = None) -> dict:
+def evaluate(
+    policy: Policy,
+    cfg: TaskConfig,
+    episodes: int,
+    seed: int,
+    nthread: int = 2,
+    max_envs: int = 128,
+    frames: Callable[[BoxEnv], None] | None = None,
+) -> dict:
     """Run `episodes` episodes (each env one at a time, in rounds); no privileges.
 
     Returns episodes, success_rate, mean_return, mean_episode_steps. `frames`, if given, is
@@ -41,5 +48,9 @@ def evaluate(policy: Policy, cfg: TaskConfig, episodes: int, seed: int, nthread:
         successes += succ[:take].tolist()
         returns += ret[:take].tolist()
         lengths += length[:take].tolist()
-    return {"episodes": episodes, "success_rate": float(np.mean(successes)),
-            "mean_return": float(np.mean(returns)), "mean_episode_steps": float(np.mean(lengths))}
+    return {
+        "episodes": episodes,
+        "success_rate": float(np.mean(successes)),
+        "mean_return": float(np.mean(returns)),
+        "mean_episode_steps": float(np.mean(lengths)),
+    }

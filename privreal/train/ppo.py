@@ -17,20 +17,35 @@ class PPOConfig:
 
     def runner_cfg(self) -> dict:
         """The dict OnPolicyRunner takes."""
-        model = {"class_name": "MLPModel", "hidden_dims": list(self.hidden_dims),
-                 "activation": "elu", "obs_normalization": True}
+        model = {
+            "class_name": "MLPModel",
+            "hidden_dims": list(self.hidden_dims),
+            "activation": "elu",
+            "obs_normalization": True,
+        }
         return {
             "num_steps_per_env": self.num_steps_per_env,
             "save_interval": 10**9,  # privreal saves its own checkpoints
             "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
             "algorithm": {
-                "class_name": "PPO", "learning_rate": self.learning_rate,
+                "class_name": "PPO",
+                "learning_rate": self.learning_rate,
                 "num_learning_epochs": self.num_learning_epochs,
-                "num_mini_batches": self.num_mini_batches, "entropy_coef": self.entropy_coef,
-                "gamma": self.gamma, "lam": self.lam, "schedule": "adaptive",
-                "desired_kl": 0.01, "max_grad_norm": 1.0, "clip_param": 0.2,
+                "num_mini_batches": self.num_mini_batches,
+                "entropy_coef": self.entropy_coef,
+                "gamma": self.gamma,
+                "lam": self.lam,
+                "schedule": "adaptive",
+                "desired_kl": 0.01,
+                "max_grad_norm": 1.0,
+                "clip_param": 0.2,
             },
-            "actor": {**model, "distribution_cfg": {"class_name": "GaussianDistribution",
-                                                    "init_std": self.init_std}},
+            "actor": {
+                **model,
+                "distribution_cfg": {
+                    "class_name": "GaussianDistribution",
+                    "init_std": self.init_std,
+                },
+            },
             "critic": dict(model),
         }

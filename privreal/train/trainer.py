@@ -29,9 +29,20 @@ from privreal.train.ppo import PPOConfig
 from privreal.train.vecenv import PrivilegedVecEnv
 
 METRICS_COLUMNS = (
-    "iteration", "env_steps", "mean_reward", "success_rate", "stage", "delta_r", "alpha",
-    "steps_per_s", "gate_open_fraction", "eval_success_rate", "episodes", "collect_s",
-    "update_s", "curriculum_success_rate",
+    "iteration",
+    "env_steps",
+    "mean_reward",
+    "success_rate",
+    "stage",
+    "delta_r",
+    "alpha",
+    "steps_per_s",
+    "gate_open_fraction",
+    "eval_success_rate",
+    "episodes",
+    "collect_s",
+    "update_s",
+    "curriculum_success_rate",
 )
 
 
@@ -54,8 +65,7 @@ class TrainSettings:
 
 
 def _validate(s: TrainSettings) -> None:
-    for name in ("num_envs", "iterations", "eval_interval", "eval_episodes",
-                 "checkpoint_interval"):
+    for name in ("num_envs", "iterations", "eval_interval", "eval_episodes", "checkpoint_interval"):
         if getattr(s, name) <= 0:
             raise BadInput(f"--{name.replace('_', '-')} must be positive, got {getattr(s, name)}")
 
@@ -70,20 +80,26 @@ def train(s: TrainSettings) -> dict:
         ppo = checkpoint.ppo_config_of(resumed)
         infos = resumed["infos"]
         if infos["curriculum"]["mode"] != s.curriculum:
-            raise BadInput(f"{s.resume} was trained with --curriculum "
-                           f"{infos['curriculum']['mode']}, not {s.curriculum}")
+            raise BadInput(
+                f"{s.resume} was trained with --curriculum "
+                f"{infos['curriculum']['mode']}, not {s.curriculum}"
+            )
     else:
         ppo = s.ppo
         if s.success_window is not None:
-            cfg = cfg.replace(privileges=dataclasses.replace(
-                cfg.privileges, success_window=s.success_window))
+            cfg = cfg.replace(
+                privileges=dataclasses.replace(cfg.privileges, success_window=s.success_window)
+            )
     out = Path(s.out)
     check_writable_dir(out)
 
     torch.set_num_threads(1)  # one torch thread: robust on 2 cores (see docs/benchmarks.md)
     torch.manual_seed(s.seed)
-    curriculum = (Curriculum.from_state_dict(resumed["infos"]["curriculum"], cfg.privileges)
-                  if resumed else Curriculum(s.curriculum, cfg.privileges))
+    curriculum = (
+        Curriculum.from_state_dict(resumed["infos"]["curriculum"], cfg.privileges)
+        if resumed
+        else Curriculum(s.curriculum, cfg.privileges)
+    )
     env = BoxEnv(cfg, s.num_envs, seed=s.seed, nthread=s.nthread)
     venv = PrivilegedVecEnv(env, curriculum)
     with contextlib.redirect_stdout(sys.stderr):  # rsl-rl prints the models; keep stdout clean
@@ -96,9 +112,17 @@ def train(s: TrainSettings) -> dict:
         start, env_steps = resumed["infos"]["iteration"], resumed["infos"]["env_steps"]
         torch.set_rng_state(torch.tensor(resumed["infos"]["rng"]["torch"], dtype=torch.uint8))
         env.rng.bit_generator.state = resumed["infos"]["rng"]["numpy"]
-    write_text_atomic(out / "config.json", json.dumps(
-        {"task_config": cfg.to_dict(), "ppo": dataclasses.asdict(ppo),
-         "settings": {k: str(v) for k, v in dataclasses.asdict(s).items()}}, indent=2))
+    write_text_atomic(
+        out / "config.json",
+        json.dumps(
+            {
+                "task_config": cfg.to_dict(),
+                "ppo": dataclasses.asdict(ppo),
+                "settings": {k: str(v) for k, v in dataclasses.asdict(s).items()},
+            },
+            indent=2,
+        ),
+    )
     metrics_path = out / "metrics.csv"
     _truncate_metrics(metrics_path, start)
 
@@ -109,8 +133,15 @@ def train(s: TrainSettings) -> dict:
     alg.train_mode()
     obs = venv.get_observations()
     eval_rate = float("nan")
-    bar = tqdm(range(start, s.iterations), initial=start, total=s.iterations, file=sys.stderr,
-               disable=not s.progress, desc=f"train {s.task} ({s.curriculum})", unit="it")
+    bar = tqdm(
+        range(start, s.iterations),
+        initial=start,
+        total=s.iterations,
+        file=sys.stderr,
+        disable=not s.progress,
+        desc=f"train {s.task} ({s.curriculum})",
+        unit="it",
+    )
     for it in bar:
         t0 = time.perf_counter()
         venv.reset_stats()
@@ -131,19 +162,25 @@ def train(s: TrainSettings) -> dict:
         if (it + 1) % s.eval_interval == 0 or it + 1 == s.iterations:
             alg.eval_mode()
             policy = checkpoint.policy_fn(alg.get_policy())
-            eval_rate = evaluate(policy, cfg, s.eval_episodes, seed=s.seed + it + 1,
-                                 nthread=s.nthread)["success_rate"]
+            eval_rate = evaluate(
+                policy, cfg, s.eval_episodes, seed=s.seed + it + 1, nthread=s.nthread
+            )["success_rate"]
             alg.train_mode()
         state = curriculum.state
         row = {
-            "iteration": it, "env_steps": env_steps,
+            "iteration": it,
+            "env_steps": env_steps,
             "mean_reward": float(np.mean(st["returns"])) if st["returns"] else float("nan"),
             "success_rate": st["successes"] / st["episodes"] if st["episodes"] else float("nan"),
-            "stage": state.stage, "delta_r": state.delta_r, "alpha": state.alpha,
+            "stage": state.stage,
+            "delta_r": state.delta_r,
+            "alpha": state.alpha,
             "steps_per_s": st["steps"] / (t2 - t0),
             "gate_open_fraction": st["gate_open"] / st["steps"],
-            "eval_success_rate": eval_rate, "episodes": st["episodes"],
-            "collect_s": t1 - t0, "update_s": t2 - t1,
+            "eval_success_rate": eval_rate,
+            "episodes": st["episodes"],
+            "collect_s": t1 - t0,
+            "update_s": t2 - t1,
             "curriculum_success_rate": float("nan") if cur_rate is None else cur_rate,
         }
         _append_metrics(metrics_path, row)
@@ -155,19 +192,34 @@ def train(s: TrainSettings) -> dict:
         for name, value in losses.items():
             writer.add_scalar(f"loss/{name}", value, it)
         infos = checkpoint.infos_for(
-            cfg, ppo, curriculum.state_dict(), s.seed, it + 1, env_steps,
-            {"torch": torch.get_rng_state().tolist(), "numpy": env.rng.bit_generator.state})
+            cfg,
+            ppo,
+            curriculum.state_dict(),
+            s.seed,
+            it + 1,
+            env_steps,
+            {"torch": torch.get_rng_state().tolist(), "numpy": env.rng.bit_generator.state},
+        )
         saved = {**alg.save(), "iter": it + 1, "infos": infos}
         checkpoint.save(out / "checkpoint.pt", saved)
         if (it + 1) % s.checkpoint_interval == 0:
             checkpoint.save(out / f"model_{it + 1}.pt", saved)
-        bar.set_postfix(stage=state.stage, dR=f"{state.delta_r:.1f}", alpha=f"{state.alpha:.3f}",
-                        succ=f"{row['success_rate']:.2f}", eval=f"{eval_rate:.2f}",
-                        changed="*" if changed else "")
+        bar.set_postfix(
+            stage=state.stage,
+            dR=f"{state.delta_r:.1f}",
+            alpha=f"{state.alpha:.3f}",
+            succ=f"{row['success_rate']:.2f}",
+            eval=f"{eval_rate:.2f}",
+            changed="*" if changed else "",
+        )
     writer.close()
-    return {"out": str(out), "checkpoint": str(out / "checkpoint.pt"),
-            "iterations": s.iterations, "env_steps": env_steps,
-            "curriculum": curriculum.state.to_dict()}
+    return {
+        "out": str(out),
+        "checkpoint": str(out / "checkpoint.pt"),
+        "iterations": s.iterations,
+        "env_steps": env_steps,
+        "curriculum": curriculum.state.to_dict(),
+    }
 
 
 def _truncate_metrics(path: Path, start: int) -> None:
@@ -179,10 +231,12 @@ def _truncate_metrics(path: Path, start: int) -> None:
         return
     with open(path, newline="") as f:
         # A row cut short by a kill mid-write has missing fields: drop it too.
-        rows = [r for r in csv.DictReader(f)
-                if None not in r.values() and "" not in r.values() and int(r["iteration"]) < start]
-    lines = [",".join(METRICS_COLUMNS)] + [
-        ",".join(r[c] for c in METRICS_COLUMNS) for r in rows]
+        rows = [
+            r
+            for r in csv.DictReader(f)
+            if None not in r.values() and "" not in r.values() and int(r["iteration"]) < start
+        ]
+    lines = [",".join(METRICS_COLUMNS)] + [",".join(r[c] for c in METRICS_COLUMNS) for r in rows]
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
@@ -196,4 +250,3 @@ def _append_metrics(path: Path, row: dict) -> None:
 
 def _fmt(value) -> str:
     return str(value) if isinstance(value, int | np.integer) else f"{float(value):.6g}"
-

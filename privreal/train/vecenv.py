@@ -31,16 +31,25 @@ class PrivilegedVecEnv(VecEnv):
 
     def reset_stats(self) -> None:
         """Clear the per-iteration statistics (gate-open fraction, episode outcomes)."""
-        self.stats = {"steps": 0, "gate_open": 0, "episodes": 0, "successes": 0,
-                      "returns": [], "terms": {}}
+        self.stats = {
+            "steps": 0,
+            "gate_open": 0,
+            "episodes": 0,
+            "successes": 0,
+            "returns": [],
+            "terms": {},
+        }
         self._returns = np.zeros(self.num_envs)
 
     @staticmethod
     def _tensordict(obs: np.ndarray, critic: np.ndarray) -> TensorDict:
         return TensorDict(
-            {"policy": torch.tensor(obs, dtype=torch.float32),
-             "critic": torch.tensor(critic, dtype=torch.float32)},
-            batch_size=[obs.shape[0]])
+            {
+                "policy": torch.tensor(obs, dtype=torch.float32),
+                "critic": torch.tensor(critic, dtype=torch.float32),
+            },
+            batch_size=[obs.shape[0]],
+        )
 
     def get_observations(self) -> TensorDict:
         return self._obs
@@ -64,5 +73,9 @@ class PrivilegedVecEnv(VecEnv):
         self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
         self._obs = self._tensordict(r.obs, r.critic_obs)
         extras = {"time_outs": torch.tensor(r.truncated, dtype=torch.float32), "log": {}}
-        return (self._obs, torch.tensor(r.reward, dtype=torch.float32),
-                torch.tensor(done, dtype=torch.float32), extras)
+        return (
+            self._obs,
+            torch.tensor(r.reward, dtype=torch.float32),
+            torch.tensor(done, dtype=torch.float32),
+            extras,
+        )
