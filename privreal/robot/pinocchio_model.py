@@ -5,7 +5,7 @@ disables, and an optional payload is a point mass at the grasp point (panda_hand
 """
 
 import dataclasses
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -43,7 +43,7 @@ def _full_model() -> tuple[pin.Model, pin.GeometryModel]:
     )
 
 
-@cache
+@lru_cache(maxsize=16)  # every distilled rollout draws its own object mass: keep a few
 def load_panda(payload_kg: float = 0.0) -> PandaModel:
     """The cached reduced Panda model, with a point mass of payload_kg (kg) at the TCP."""
     full, full_geom = _full_model()
