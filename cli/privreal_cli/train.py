@@ -91,7 +91,7 @@ def demo_command(
     out: Path = typer.Option(Path("runs/demo"), help="Output folder."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
-    """The main job on the bundled defaults, end to end, in a few minutes on 2 cores.
+    """The main job on the bundled defaults, end to end, in under a minute on 2 cores.
 
     1. A short push-grasp training with the full curriculum, then play without privileges.
     2. distill -> validate -> export of the scripted cube pick (privreal.tasks.scripted):
