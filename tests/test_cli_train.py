@@ -132,7 +132,7 @@ def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
         "--num-envs",
         "8",
         "--iterations",
-        "6",
+        "40",  # far more than the 6 resumed to: the kill lands mid-run
         "--out",
         str(out),
         "--eval-interval",
@@ -146,7 +146,7 @@ def test_resume_after_kill_loses_and_duplicates_no_row(tmp_path):
         ckpt = out / "checkpoint.pt"
         if ckpt.exists() and (out / "metrics.csv").read_text().count("\n") >= 3:
             break
-        time.sleep(0.2)
+        time.sleep(0.05)
     assert proc.poll() is None, "the first run must still be going when it is killed"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
