@@ -51,8 +51,10 @@ def distill(
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Roll out a policy without privileges, keep what succeeds, and write a trajectory
-    library whose every segment the real robot can execute. Exit 1 when nothing succeeds."""
+    """Roll out a policy without privileges and write the successes as a trajectory library.
+
+    Every kept segment is retimed and checked against the robot's limits. Exit 1 when
+    nothing succeeds."""
     import dataclasses
 
     from privreal.distill.pipeline import DistillConfig
