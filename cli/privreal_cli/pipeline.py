@@ -53,8 +53,8 @@ def distill(
 ) -> None:
     """Roll out a policy without privileges and write the successes as a trajectory library.
 
-    Every kept segment is retimed and checked against the robot's limits. Exit 1 when
-    nothing succeeds."""
+    Each kept segment is retimed and checked against the robot's limits.
+    Exit 1 when nothing succeeds."""
     import dataclasses
 
     from privreal.distill.pipeline import DistillConfig
