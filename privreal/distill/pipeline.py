@@ -150,6 +150,7 @@ def _trajectory(
         "goal": r.goal.tolist(),
         "randomization": r.randomization,
         "max_table_force_n": r.max_table_force_n,
+        "contact_events": r.contact_events,
         "final_object_pos": r.final_object_pos.tolist(),
     }
     return Trajectory(

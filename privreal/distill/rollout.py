@@ -10,6 +10,7 @@ from privreal.tasks.config import TaskConfig
 from privreal.tasks.env import BoxEnv
 
 Policy = Callable[[np.ndarray], np.ndarray]
+TABLE_CONTACT_N = 0.5  # robot <-> table force that counts as touching, N
 
 
 @dataclasses.dataclass
@@ -19,7 +20,9 @@ class Rollout:
     q: arm joints at every physics step (T, 7) rad, row 0 the initial state; fingers: (T, 2) m;
     finger_target: per-finger opening commanded at each control step (C,) m; dt_s: physics
     step; tcp: TCP position per control step (C, 3) m; goal (3,) m; randomization: what was
-    drawn at reset; max_table_force_n: largest robot <-> table contact force.
+    drawn at reset; max_table_force_n: largest robot <-> table contact force; contact_events:
+    intervals of control steps [first, last] with robot <-> table contact ("table") and with
+    the object between both finger pads ("grasp").
     """
 
     index: int
@@ -34,6 +37,7 @@ class Rollout:
     randomization: dict
     max_table_force_n: float
     final_object_pos: np.ndarray
+    contact_events: list[dict]
 
     @property
     def object_pose(self) -> tuple[float, float, float]:
@@ -70,7 +74,8 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
     qs = [[env._qpos[i, :9].copy()[None]] for i in range(n)]
     targets = [[] for _ in range(n)]
     tcps = [[] for _ in range(n)]
-    table_force = np.zeros(n)
+    table_force = [[] for _ in range(n)]
+    grasped = [[] for _ in range(n)]
     active = np.ones(n, dtype=bool)
     success = np.zeros(n, dtype=bool)
     final_obj = np.zeros((n, 3))
@@ -81,7 +86,8 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
             qs[i].append(env.substep_qpos[i])
             targets[i].append(env.step_finger_target[i])
             tcps[i].append(env.step_tcp_pos[i])
-        table_force[active] = np.maximum(table_force[active], r.robot_table_force[active])
+            table_force[i].append(r.robot_table_force[i])
+            grasped[i].append(bool((r.pad_contacts[i] > 0).all()))
         done = (r.terminated | r.truncated) & active
         success[done] = r.success[done]
         final_obj[done] = env.step_object_pos[done]
@@ -102,8 +108,19 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
                 dt_s=env.cfg.scene.timestep_s,
                 substeps=env.cfg.control.substeps,
                 randomization=drawn[i],
-                max_table_force_n=float(table_force[i]),
+                max_table_force_n=float(max(table_force[i])),
                 final_object_pos=final_obj[i],
+                contact_events=_intervals(np.array(table_force[i]) > TABLE_CONTACT_N, "table")
+                + _intervals(np.array(grasped[i]), "grasp"),
             )
         )
     return rollouts
+
+
+def _intervals(flags: np.ndarray, kind: str) -> list[dict]:
+    """Runs of True in flags (C,) as [{"kind", "first", "last"}] (control-step indices)."""
+    edges = np.diff(np.r_[0, flags.astype(int), 0])
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [
+        {"kind": kind, "first": int(a), "last": int(b)} for a, b in zip(starts, ends, strict=True)
+    ]

@@ -48,6 +48,7 @@ class StepResult:
     terms: dict[str, np.ndarray]  # weighted reward terms, (N,) each
     gate: np.ndarray  # (N,) bool, virtual force gate open and active
     robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
+    pad_contacts: np.ndarray  # (N, 2) contacts of the left and right pad with the object
     finished_versions: np.ndarray  # (N,) curriculum version each done episode started under
 
 
@@ -428,6 +429,7 @@ class BoxEnv:
         self.step_count += 1
 
         success = self._success()
+        pads = self.pad_contacts().copy()
         p_obj, p_tcp = self.object_pos(), self.tcp_pos()
         terms = rewards.weighted_terms(
             cfg.reward,
@@ -473,6 +475,7 @@ class BoxEnv:
             terms,
             self.gate.copy(),
             table_force,
+            pads,
             finished_versions,
         )
 
