@@ -362,10 +362,13 @@ def _trajectory(traj_id: str, doc: dict, segments: dict[str, list[ArmSegment]]) 
             raise ValueError(f"{traj_id}: unknown step type {step['type']!r}")
     if [s["segment"] for s in doc["steps"] if s["type"] == "arm"] != list(range(len(arm))):
         raise ValueError(f"{traj_id}: steps and arm messages disagree")
+    start_q = np.asarray(doc["start_q"], dtype=np.float64)
+    if start_q.shape != (ARM_DOF,) or len(doc["object_pose"]) != 3:
+        raise ValueError(f"{traj_id}: start_q must hold 7 joints and object_pose x, y, yaw")
     return Trajectory(
         id=traj_id,
         object_pose=tuple(doc["object_pose"]),
-        start_q=np.asarray(doc["start_q"], dtype=np.float64),
+        start_q=start_q,
         steps=steps,
         checks=doc["checks"],
         replay_success_rate=doc["replay_success_rate"],
