@@ -66,3 +66,18 @@ def test_recording_keeps_every_physics_step():
     env.step(np.zeros((2, 9)))
     assert env.substep_qpos.shape == (2, cfg.control.substeps, 9)
     assert np.allclose(env.substep_qpos[:, -1], env._qpos[:, :9])
+
+
+def test_logged_episode_return_is_the_whole_episode_across_iterations():
+    import torch
+
+    cfg = task_config("push-grasp", "none")
+    venv = PrivilegedVecEnv(BoxEnv(cfg, 2, seed=0, nthread=1), Curriculum("none", cfg.privileges))
+    total = np.zeros(2)
+    for step in range(cfg.max_episode_steps):
+        if step % 24 == 0:
+            venv.reset_stats()  # a new PPO iteration
+        _, reward, _, _ = venv.step(torch.zeros(2, 9))
+        total += reward.numpy()
+    assert venv.stats["episodes"] == 2
+    assert np.allclose(sorted(venv.stats["returns"]), sorted(total), rtol=1e-5)

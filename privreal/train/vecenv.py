@@ -23,6 +23,7 @@ class PrivilegedVecEnv(VecEnv):
         self.episode_length_buf = torch.zeros(env.num_envs, dtype=torch.long)
         self.apply_curriculum()
         self._obs = self._tensordict(*env.observe())
+        self._returns = np.zeros(self.num_envs)  # running return of each env's episode
         self.reset_stats()
 
     def apply_curriculum(self) -> None:
@@ -30,7 +31,8 @@ class PrivilegedVecEnv(VecEnv):
         self.env.set_privileges(s.stage, s.delta_r, s.alpha, s.version)
 
     def reset_stats(self) -> None:
-        """Clear the per-iteration statistics (gate-open fraction, episode outcomes)."""
+        """Clear the per-iteration statistics (gate-open fraction, episode outcomes); episode
+        returns keep accumulating across iterations."""
         self.stats = {
             "steps": 0,
             "gate_open": 0,
@@ -39,7 +41,6 @@ class PrivilegedVecEnv(VecEnv):
             "returns": [],
             "terms": {},
         }
-        self._returns = np.zeros(self.num_envs)
 
     @staticmethod
     def _tensordict(obs: np.ndarray, critic: np.ndarray) -> TensorDict:
