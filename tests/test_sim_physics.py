@@ -149,3 +149,43 @@ def _side_grasp(stage: int, delta_r: float) -> bool:
 def test_relaxed_table_admits_the_side_grasp_that_the_real_table_blocks():
     assert _side_grasp(stage=1, delta_r=0.3), "stage 1: the lower finger passes the table top"
     assert not _side_grasp(stage=3, delta_r=0.0), "stage 3: the table blocks the lower finger"
+
+
+def test_pregrasp_starts_put_the_open_hand_at_the_box_edge_and_never_count():
+    import dataclasses
+
+    import torch
+
+    from privreal.curriculum import Curriculum
+    from privreal.tasks.config import ControlConfig
+    from privreal.train.vecenv import PrivilegedVecEnv
+
+    cfg = task_config("push-grasp", randomization="none")
+    cfg = cfg.replace(
+        privileges=dataclasses.replace(
+            cfg.privileges, pregrasp_start_fraction=1.0, success_window=1
+        )
+    )
+    curriculum = Curriculum("full", cfg.privileges)
+    venv = PrivilegedVecEnv(BoxEnv(cfg, 1, seed=0, nthread=1), curriculum)
+    env = venv.env
+    env.reset(np.array([0]))
+    assert env.helped[0]
+    assert np.linalg.norm(env.tcp_pos()[0] - [0.5, 0.035, 0.03]) < 5e-3
+    c = ControlConfig()
+    center, half = np.asarray(c.workspace_center_m), np.asarray(c.workspace_half_m)
+    rot = np.full(3, -2 * np.pi / 3 / np.sqrt(3) / c.rot_range_rad)  # as in _side_grasp
+    succeeded = False
+    for pos, grip, steps in (((0.5, 0.035, 0.03), -1, 25), (tuple(env.goal[0]), -1, 60)):
+        action = np.zeros((1, 9))
+        action[0, :3] = (np.asarray(pos) - center) / half
+        action[0, 3:6], action[0, 6] = rot, grip
+        for _ in range(steps):
+            _, _, done, _ = venv.step(torch.tensor(action, dtype=torch.float32))
+            succeeded |= bool(venv.stats["successes"])
+            if done[0]:
+                break
+        if succeeded:
+            break
+    assert succeeded, "from a pre-grasp start, closing and lifting succeeds"
+    assert curriculum.success_rate is None, "helped episodes never reach the curriculum"

@@ -24,6 +24,9 @@ def train_command(
     out: Path = typer.Option(Path("runs/push-grasp"), help="Output folder."),
     resume: Path | None = typer.Option(None, help="Checkpoint to continue from."),
     eval_interval: int = typer.Option(10, help="Iterations between no-privilege evaluations."),
+    pregrasp_fraction: float = typer.Option(
+        0.0, help="Fraction of stage-1 resets that start beside the box (never counted)."
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
 ) -> None:
     """Train a policy with rsl-rl PPO and the privileged-action curriculum."""
@@ -44,6 +47,7 @@ def train_command(
             out=out,
             resume=resume,
             eval_interval=eval_interval,
+            pregrasp_start_fraction=pregrasp_fraction,
         )
     )
     if json_out:

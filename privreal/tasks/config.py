@@ -95,6 +95,10 @@ class PrivilegeConfig:
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
+    # Start-state help for stage 1 (off by default): this fraction of stage-1 resets starts
+    # with the open hand beside the box's +y edge, fingers around it (box at the pose
+    # centre, yaw 0). Those episodes train the policy but never count for the curriculum.
+    pregrasp_start_fraction: float = 0.0
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

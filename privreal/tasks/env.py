@@ -49,6 +49,7 @@ class StepResult:
     gate: np.ndarray  # (N,) bool, virtual force gate open and active
     robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
     pad_contacts: np.ndarray  # (N, 2) contacts of the left and right pad with the object
+    finished_helped: np.ndarray  # (N,) bool: the episode began from a pre-grasp start
     finished_versions: np.ndarray  # (N,) curriculum version each done episode started under
 
 
@@ -136,6 +137,12 @@ class BoxEnv:
         self.tcp_prev = np.zeros((n, 3))
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
+        self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
+        self._pregrasp_q = (
+            _pregrasp_q(m, self._tcp_site, cfg)
+            if cfg.privileges.pregrasp_start_fraction > 0
+            else None
+        )
         # When recording, the last step before any reset: arm+finger positions at every
         # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3).
         self.substep_qpos: np.ndarray | None = None
@@ -175,6 +182,19 @@ class BoxEnv:
             version,
         )
         self._randomize(ids)
+        self.helped[ids] = False
+        if stage == 1 and self._pregrasp_q is not None:
+            helped = ids[
+                self.rng.uniform(size=len(ids)) < self.cfg.privileges.pregrasp_start_fraction
+            ]
+            cx, cy, _ = self.cfg.randomization.object_pose_center
+            self._set_poses(
+                helped,
+                np.tile(self._pregrasp_q, (len(helped), 1)),
+                np.tile([cx, cy], (len(helped), 1)),
+                np.zeros(len(helped)),
+            )
+            self.helped[helped] = True
         self._mocap[ids, 0] = self._vt_offset - np.array([0.0, 0.0, 1.0]) * delta_r
         g = self.cfg.goal
         self.goal[ids] = self.rng.uniform(
@@ -455,6 +475,7 @@ class BoxEnv:
         ]
         table_force = np.linalg.norm(force, axis=1)
         finished_versions = self.version.copy()
+        finished_helped = self.helped.copy()
         if self.record:
             self.step_tcp_pos = self.tcp_pos().copy()
             self.step_object_pos = self.object_pos().copy()
@@ -476,6 +497,7 @@ class BoxEnv:
             self.gate.copy(),
             table_force,
             pads,
+            finished_helped,
             finished_versions,
         )
 
@@ -503,3 +525,31 @@ def _rodrigues(rotvec: np.ndarray) -> np.ndarray:
     k = np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=1).reshape(-1, 3, 3)
     s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
     return np.eye(3) + s * k + (1 - c) * (k @ k)
+
+
+def _pregrasp_q(model: mujoco.MjModel, tcp_site: int, cfg: TaskConfig) -> np.ndarray:
+    """Arm joints (7,) rad with the open hand beside the box's +y edge, fingers closing
+    vertically around it (the lower one below the table top: stage 1 only), box at the pose
+    centre with yaw 0. Damped least squares from the start pose, kinematics only."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    cx, cy, _ = cfg.randomization.object_pose_center
+    half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
+    target_pos = np.array([cx, cy + half_y - 0.015, TABLE_TOP_Z + half_z])  # 1.5 cm deep
+    target_rot = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # approach -y, close along z
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    for _ in range(200):
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        rot = data.site_xmat[tcp_site].reshape(3, 3)
+        err = np.r_[
+            target_pos - data.site_xpos[tcp_site],
+            0.5 * np.cross(rot, target_rot, axis=0).sum(axis=1),
+        ]
+        mujoco.mj_jacSite(model, data, jacp, jacr, tcp_site)
+        jac = np.vstack([jacp, jacr])[:, :7]
+        data.qpos[:7] += jac.T @ np.linalg.solve(
+            jac @ jac.T + cfg.control.ik_damping**2 * np.eye(6), err
+        )
+        data.qpos[:7] = np.clip(data.qpos[:7], model.jnt_range[:7, 0], model.jnt_range[:7, 1])
+    return data.qpos[:7].copy()

@@ -60,11 +60,14 @@ class TrainSettings:
     eval_episodes: int = 32
     checkpoint_interval: int = 50  # iterations between kept model_<iter>.pt
     success_window: int | None = None  # defaults to the task config's (256)
+    pregrasp_start_fraction: float | None = None  # defaults to the task config's (0)
     ppo: PPOConfig = PPOConfig()
     progress: bool = True
 
 
 def _validate(s: TrainSettings) -> None:
+    if s.pregrasp_start_fraction is not None and not 0.0 <= s.pregrasp_start_fraction <= 1.0:
+        raise BadInput(f"--pregrasp-fraction must be in [0, 1], got {s.pregrasp_start_fraction}")
     for name in ("num_envs", "iterations", "eval_interval", "eval_episodes", "checkpoint_interval"):
         if getattr(s, name) <= 0:
             raise BadInput(f"--{name.replace('_', '-')} must be positive, got {getattr(s, name)}")
@@ -86,10 +89,15 @@ def train(s: TrainSettings) -> dict:
             )
     else:
         ppo = s.ppo
-        if s.success_window is not None:
-            cfg = cfg.replace(
-                privileges=dataclasses.replace(cfg.privileges, success_window=s.success_window)
+        overrides = {
+            k: v
+            for k, v in (
+                ("success_window", s.success_window),
+                ("pregrasp_start_fraction", s.pregrasp_start_fraction),
             )
+            if v is not None
+        }
+        cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, **overrides))
     out = Path(s.out)
     check_writable_dir(out)
 

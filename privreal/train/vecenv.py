@@ -70,7 +70,10 @@ class PrivilegedVecEnv(VecEnv):
             st["successes"] += int(r.success[idx].sum())
             st["returns"].extend(self._returns[idx].tolist())
             self._returns[idx] = 0.0
-            self.curriculum.record(r.success[idx].tolist(), r.finished_versions[idx].tolist())
+            counted = idx[~r.finished_helped[idx]]  # pre-grasp starts never count
+            self.curriculum.record(
+                r.success[counted].tolist(), r.finished_versions[counted].tolist()
+            )
         self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
         self._obs = self._tensordict(r.obs, r.critic_obs)
         extras = {"time_outs": torch.tensor(r.truncated, dtype=torch.float32), "log": {}}
