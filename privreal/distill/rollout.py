@@ -1,15 +1,14 @@
 """Rollouts under domain randomization, no privileges, recorded at physics rate."""
 
 import dataclasses
-from collections.abc import Callable
 
 import numpy as np
 from tqdm import tqdm
 
 from privreal.tasks.config import TaskConfig
 from privreal.tasks.env import BoxEnv
+from privreal.train.evaluate import Policy
 
-Policy = Callable[[np.ndarray], np.ndarray]
 TABLE_CONTACT_N = 0.5  # robot <-> table force that counts as touching, N
 
 
@@ -71,7 +70,8 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
     n = env.num_envs
     drawn = [dict(d) for d in env.randomization_drawn]
     goal = env.goal.copy()
-    qs = [[env._qpos[i, :9].copy()[None]] for i in range(n)]
+    start = np.concatenate([env.arm_q(), env.finger_q()], axis=1)  # (n, 9): arm, fingers
+    qs = [[start[i][None]] for i in range(n)]
     targets = [[] for _ in range(n)]
     tcps = [[] for _ in range(n)]
     table_force = [[] for _ in range(n)]

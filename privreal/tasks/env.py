@@ -441,7 +441,8 @@ class BoxEnv:
 
         if self.record:
             rec = self.batch.rollout(cfg.control.substeps, record=("qpos",))
-            self.substep_qpos = rec["qpos"][:, :, :9].copy()
+            robot = np.r_[self._arm_qadr, self._finger_qadr]  # arm joints then fingers
+            self.substep_qpos = rec["qpos"][:, :, robot].copy()
             self.step_finger_target = self.finger_target.copy()
             self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
         else:
