@@ -351,40 +351,41 @@ class BoxEnv:
             axis=1,
         )
 
-    def observe(self) -> tuple[np.ndarray, np.ndarray]:
-        """Policy (N, 57) and critic (N, 65) observations, fresh arrays."""
-        q, v = self._qpos, self._qvel
+    def observe(self, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Policy (n, 57) and critic (n, 65) observations of `ids` (default all), fresh."""
+        i = slice(None) if ids is None else ids
+        q, v = self._qpos[i], self._qvel[i]
         od = self._obj_dadr
-        tcp_rot = self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
-        obj_rot = self._object_rot()
+        tcp, obj = self._site_xpos[i, self._tcp_site], q[:, self._obj_qadr : self._obj_qadr + 3]
+        tcp_rot = self._site_xmat[i, self._tcp_site].reshape(-1, 3, 3)
+        obj_rot = self._site_xmat[i, self._obj_site].reshape(-1, 3, 3)
         parts = [
             q[:, self._arm_qadr],
             v[:, self._arm_dadr],
             q[:, self._finger_qadr],
             v[:, self._finger_dadr],
-            self.tcp_pos(),
+            tcp,
             tcp_rot[:, :, :2].reshape(-1, 6),
-            self.object_pos(),
+            obj,
             obj_rot[:, :, :2].reshape(-1, 6),
             v[:, od : od + 3],
             v[:, od + 3 : od + 6],
-            self.goal,
-            self.object_pos() - self.tcp_pos(),
-            self.prev_action,
+            self.goal[i],
+            obj - tcp,
+            self.prev_action[i],
         ]
         obs = np.concatenate(parts, axis=1)
         noise = self.cfg.randomization.observation_noise * self.cfg.randomization.scale()
         if noise > 0:
             obs = obs + self.rng.normal(0.0, noise, size=obs.shape)
-        stage_onehot = np.eye(3)[self.stage - 1]
         critic = np.concatenate(
             [
                 obs,
-                np.minimum(self.pad_contacts(), 1.0),
-                self.delta_r[:, None],
-                self.alpha[:, None],
-                self.gate[:, None].astype(float),
-                stage_onehot,
+                np.minimum(self.pad_contacts()[i], 1.0),
+                self.delta_r[i, None],
+                self.alpha[i, None],
+                self.gate[i, None].astype(float),
+                np.eye(3)[self.stage[i] - 1],
             ],
             axis=1,
         )
@@ -485,8 +486,7 @@ class BoxEnv:
         done = np.flatnonzero(terminated | truncated)
         if len(done):
             self.reset(done)
-            obs_new, critic_new = self.observe()
-            obs[done], critic[done] = obs_new[done], critic_new[done]
+            obs[done], critic[done] = self.observe(done)
         return StepResult(
             obs,
             critic,
