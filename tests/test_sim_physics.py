@@ -5,7 +5,8 @@ import pytest
 
 from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.config import task_config
-from privreal.tasks.env import BoxEnv
+from privreal.tasks.env import SIDE_GRASP_ROT, BoxEnv
+from privreal.tasks.scripted import toward
 
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 
@@ -45,7 +46,9 @@ def test_hand_passes_below_real_table_and_stops_on_virtual_table():
     assert min(heights) < TABLE_TOP_Z - 0.15, "the hand should pass through the real table"
     # The virtual table's top is at -0.2 m; the pads stop on it (1 cm soft-contact allowance).
     assert min(heights) > TABLE_TOP_Z - 0.2 - 0.01, "the hand should stop on the virtual table"
-    assert max(heights[-20:]) < TABLE_TOP_Z - 0.15, "the hand should stay down there"
+    # Pressed on, the hand tilts (increments hold whatever pose it is pushed into) but it
+    # stays well below the real table top.
+    assert max(heights[-20:]) < TABLE_TOP_Z - 0.1, "the hand should stay down there"
     assert env.step(DOWN[None]).robot_table_force[0] > 1.0
 
 
@@ -118,32 +121,38 @@ def test_walls_block_the_box_in_pivot_grasp():
     assert moved[1] > 0.1
 
 
+def _drive(env: BoxEnv, waypoints, step=None) -> bool:
+    """Scripted pose-increment control of env 0 through (position, gripper, steps)
+    waypoints with the hand turned for a side grasp; True once a success is seen."""
+    step = step or env.step
+    obs, _ = env.observe()
+    for pos, grip, steps in waypoints:
+        for _ in range(steps):
+            action = np.zeros((1, 9))
+            action[:, :6] = toward(obs, np.asarray(pos, dtype=float)[None], SIDE_GRASP_ROT)
+            action[0, 6] = grip
+            result = step(action)
+            if result.success[0]:
+                return True
+            obs = result.obs
+    return False
+
+
 def _side_grasp(stage: int, delta_r: float) -> bool:
     """Scripted side grasp of the wide box: hand turned so the fingers close vertically,
     the lower finger passing below the box (through the table top), then lift to the goal."""
-    from privreal.tasks.config import ControlConfig
-
-    c = ControlConfig()
-    center, half = np.asarray(c.workspace_center_m), np.asarray(c.workspace_half_m)
     env = make_env(stage=stage, delta_r=delta_r)
-    # Target TCP frame: approach along -y, fingers closing along z. As a rotation of the start
-    # orientation R0 by the rotation vector a * rot_range: a = (-0.770, -0.770, -0.770)
-    # (2 pi / 3 about -(1, 1, 1) / sqrt(3), which maps R0's columns onto the target's).
-    rot = np.full(3, -2 * np.pi / 3 / np.sqrt(3) / c.rot_range_rad)
-    goal = env.goal[0]
-    for pos, grip, steps in (
-        ((0.5, 0.16, 0.03), 1, 30),
-        ((0.5, 0.035, 0.03), 1, 25),
-        ((0.5, 0.035, 0.03), -1, 25),
-        (tuple(goal), -1, 60),
-    ):
-        action = np.zeros((1, 9))
-        action[0, :3] = np.clip((np.asarray(pos) - center) / half, -1, 1)
-        action[0, 3:6], action[0, 6] = rot, grip
-        for _ in range(steps):
-            if env.step(action).success[0]:
-                return True
-    return False
+    goal = tuple(env.goal[0])
+    return _drive(
+        env,
+        (
+            ((0.5, 0.16, 0.03), 1, 45),
+            ((0.5, 0.035, 0.03), 1, 30),
+            ((0.5, 0.035, 0.03), -1, 20),
+            ((0.5, 0.035, 0.2), -1, 40),
+            (goal, -1, 60),
+        ),
+    )
 
 
 def test_relaxed_table_admits_the_side_grasp_that_the_real_table_blocks():
@@ -151,13 +160,10 @@ def test_relaxed_table_admits_the_side_grasp_that_the_real_table_blocks():
     assert not _side_grasp(stage=3, delta_r=0.0), "stage 3: the table blocks the lower finger"
 
 
-def test_pregrasp_starts_put_the_open_hand_at_the_box_edge_and_never_count():
+def _helped_env(stage: int, delta_r: float, seed: int = 0):
     import dataclasses
 
-    import torch
-
     from privreal.curriculum import Curriculum
-    from privreal.tasks.config import ControlConfig
     from privreal.train.vecenv import PrivilegedVecEnv
 
     cfg = task_config("push-grasp", randomization="none")
@@ -167,25 +173,58 @@ def test_pregrasp_starts_put_the_open_hand_at_the_box_edge_and_never_count():
         )
     )
     curriculum = Curriculum("full", cfg.privileges)
-    venv = PrivilegedVecEnv(BoxEnv(cfg, 1, seed=0, nthread=1), curriculum)
-    env = venv.env
-    env.reset(np.array([0]))
-    assert env.helped[0]
-    assert np.linalg.norm(env.tcp_pos()[0] - [0.5, 0.035, 0.03]) < 5e-3
-    c = ControlConfig()
-    center, half = np.asarray(c.workspace_center_m), np.asarray(c.workspace_half_m)
-    rot = np.full(3, -2 * np.pi / 3 / np.sqrt(3) / c.rot_range_rad)  # as in _side_grasp
-    succeeded = False
-    for pos, grip, steps in (((0.5, 0.035, 0.03), -1, 25), (tuple(env.goal[0]), -1, 60)):
+    venv = PrivilegedVecEnv(BoxEnv(cfg, 1, seed=seed, nthread=1, help_starts=True), curriculum)
+    venv.env.set_privileges(stage, delta_r, 0.06, 0)
+    venv.env.reset(np.array([0]))
+    return venv
+
+
+@pytest.mark.parametrize(
+    ("stage", "delta_r", "kinds"),
+    [(1, 0.3, {"through", "edge"}), (1, 0.1, {"through", "edge"}), (3, 0.0, {"edge"})],
+)
+def test_pregrasp_starts_are_valid_at_their_stage_and_a_close_and_lift_succeeds(
+    stage, delta_r, kinds
+):
+
+    seen = set()
+    for seed in range(6):
+        venv = _helped_env(stage, delta_r, seed)
+        env = venv.env
+        assert env.helped[0]
+        tcp, box = env.tcp_pos()[0], env.object_pos()[0]
+        kind = "edge" if box[1] > 0.2 else "through"
+        seen.add(kind)
+        # The open hand is around the box's +y end (1.5 cm deep, at mid-height).
+        assert np.linalg.norm(tcp - (box + [0, env.half_size[0, 1] - 0.015, 0])) < 5e-3
+        table_force = []
+
+        def step(action, venv=venv, table_force=table_force):
+            result = venv.env.step(action)
+            table_force.append(result.robot_table_force[0])
+            return result
+
+        held = tuple(tcp)
+        up = (tcp[0], tcp[1], 0.2)
+        assert _drive(env, ((held, -1, 10), (up, -1, 20), (tuple(env.goal[0]), -1, 60)), step)
+        assert max(table_force[:10]) < 1.0, "the start pose touches no table"
+    assert seen == kinds
+
+
+def test_pregrasp_episodes_never_reach_the_curriculum():
+    import torch
+
+    venv = _helped_env(1, 0.3)
+    tcp = venv.env.tcp_pos()[0]
+    obs, _ = venv.env.observe()
+    for t in range(120):
+        target = tcp if t < 10 else (tcp[0], tcp[1], 0.2) if t < 40 else venv.env.goal[0]
         action = np.zeros((1, 9))
-        action[0, :3] = (np.asarray(pos) - center) / half
-        action[0, 3:6], action[0, 6] = rot, grip
-        for _ in range(steps):
-            _, _, done, _ = venv.step(torch.tensor(action, dtype=torch.float32))
-            succeeded |= bool(venv.stats["successes"])
-            if done[0]:
-                break
-        if succeeded:
+        action[:, :6] = toward(obs, np.asarray(target)[None], SIDE_GRASP_ROT)
+        action[0, 6] = -1
+        td, _, done, _ = venv.step(torch.tensor(action, dtype=torch.float32))
+        obs = td["policy"].numpy()
+        if venv.stats["helped_successes"] or done[0]:
             break
-    assert succeeded, "from a pre-grasp start, closing and lifting succeeds"
-    assert curriculum.success_rate is None, "helped episodes never reach the curriculum"
+    assert venv.stats["helped_episodes"] == 1 and venv.stats["episodes"] == 0
+    assert venv.curriculum.success_rate is None, "helped episodes never reach the curriculum"

@@ -156,11 +156,13 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
                 conaffinity=0,
                 rgba=[0.5, 0.5, 0.5, 1],
             )
-    vt = world.add_body(name="virtual_table", mocap=True, pos=[tx + 0.05, ty, TABLE_TOP_Z - 0.05])
+    # The real table's footprint, so at Delta_R = 0 the robot meets exactly the real table
+    # (a hand beyond the table edge may go below the table top, as on the real robot).
+    vt = world.add_body(name="virtual_table", mocap=True, pos=[tx, ty, TABLE_TOP_Z - 0.05])
     vt.add_geom(
         name="virtual_table",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[hx + 0.15, hy + 0.25, 0.05],
+        size=[hx, hy, 0.05],
         contype=_VIRTUAL,
         conaffinity=0,
         rgba=[0.3, 0.6, 0.9, 0.3],

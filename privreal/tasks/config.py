@@ -18,27 +18,28 @@ RANDOMIZATION_LEVELS = ("none", "default", "strong")
 
 @dataclasses.dataclass(frozen=True)
 class ControlConfig:
-    """Action space: an end-effector pose target in a workspace box, reached by damped least
-    squares IK (each control step moves at most `max_pos_step_m` / `max_rot_step_rad`).
+    """Action space: a TCP pose increment, reached by damped least squares IK.
 
     Action layout (9,), each entry clipped to [-1, 1] by the env:
-      [0:3] TCP position target: workspace_center + a * workspace_half, world frame, m;
-      [3:6] TCP orientation target: the start orientation rotated by a * rot_range_rad
-            (rotation vector, world frame);
+      [0:3] TCP translation this control step: a * pos_step_m, world frame, m; the target
+            is kept inside the workspace box [workspace_low_m, workspace_high_m];
+      [3:6] TCP rotation this control step: rotation vector a * rot_step_rad, world frame;
       [6]   gripper: per-finger opening target 0.02 * (a + 1) m, rate-limited;
       [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
 
-    Absolute targets keep random exploration around the workspace centre (above the box);
-    deltas random-walk away from it, which starved the reaching term in a first run
-    (docs/RESULTS.md).
+    Increments make a = 0 "hold the current pose", so any start state (e.g. a pre-grasp
+    start with the hand turned 90 deg) is stable under a neutral policy; absolute pose
+    targets pulled every such start back to their zero (docs/RESULTS.md). The increment is
+    the joint servo's target offset from the current pose; the arm's PD servo covers about
+    a third of it in one 40 ms step (measured: 16.5 mm and 0.098 rad at |a| = 1), so
+    exploration noise (std 0.5) random-walks the hand by about 8 mm per step.
     """
 
     substeps: int = 8  # physics steps per control step: 8 x 5 ms = 25 Hz control
-    workspace_center_m: tuple[float, float, float] = (0.5, 0.0, 0.1)
-    workspace_half_m: tuple[float, float, float] = (0.3, 0.35, 0.4)  # z from -0.3 to 0.5
-    rot_range_rad: float = 1.5708
-    max_pos_step_m: float = 0.05
-    max_rot_step_rad: float = 0.3
+    pos_step_m: float = 0.05  # per axis at |a| = 1 (realized: about 0.4 m/s)
+    rot_step_rad: float = 0.3  # rotation vector per axis at |a| = 1 (realized: 2.5 rad/s)
+    workspace_low_m: tuple[float, float, float] = (0.2, -0.35, -0.3)
+    workspace_high_m: tuple[float, float, float] = (0.8, 0.35, 0.5)
     ik_damping: float = 0.05
     finger_speed_mps: float = 0.05  # per finger; the Franka Hand closes at <= 0.1 m/s width
 
@@ -95,10 +96,18 @@ class PrivilegeConfig:
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
-    # Start-state help for stage 1 (off by default): this fraction of stage-1 resets starts
-    # with the open hand beside the box's +y edge, fingers around it (box at the pose
-    # centre, yaw 0). Those episodes train the policy but never count for the curriculum.
+    # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
+    # this fraction of a training env's resets starts with the open hand turned 90 deg
+    # around the box's +y end, fingers closing vertically, box at yaw 0 and x at the pose
+    # centre. Two kinds, drawn among those valid for the episode's physics: "edge" (box
+    # overhanging the +y table edge by pregrasp_overhang_m, hand beyond the edge: valid in
+    # every stage, push-grasp only) and "through" (box at the pose centre, the lower finger
+    # below the table top: only while the virtual table is >= pregrasp_through_min_delta_r_m
+    # below it). Such episodes train the policy but never count for the curriculum, and
+    # evaluation (`play`, `distill`) never uses them.
     pregrasp_start_fraction: float = 0.0
+    pregrasp_overhang_m: float = 0.04
+    pregrasp_through_min_delta_r_m: float = 0.1
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

@@ -32,6 +32,10 @@ OBS_LAYOUT = (  # name, size: the policy observation, in order
     ("last_action", 9),
 )
 CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1), ("stage", 3))
+# TCP orientations (columns in world): the start pose's, approaching along -z with the
+# fingers along x; a side grasp's, approaching along -y with the fingers along z.
+TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
+SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
 
 
@@ -57,11 +61,19 @@ class BoxEnv:
     """N parallel simulations of one task.
 
     cfg: resolved task config; num_envs: N; seed: seeds every random draw; nthread: physics
-    threads (the machine's cores); record: keep every physics step's arm+finger positions.
+    threads (the machine's cores); record: keep every physics step's arm+finger positions;
+    help_starts: draw pre-grasp starts (`PrivilegeConfig.pregrasp_start_fraction`), for
+    training envs only.
     """
 
     def __init__(
-        self, cfg: TaskConfig, num_envs: int, seed: int, nthread: int = 2, record: bool = False
+        self,
+        cfg: TaskConfig,
+        num_envs: int,
+        seed: int,
+        nthread: int = 2,
+        record: bool = False,
+        help_starts: bool = False,
     ):
         self.cfg = cfg
         self.num_envs = num_envs
@@ -138,10 +150,10 @@ class BoxEnv:
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
-        self._pregrasp_q = (
-            _pregrasp_q(m, self._tcp_site, cfg)
-            if cfg.privileges.pregrasp_start_fraction > 0
-            else None
+        self._pregrasp = (
+            self._pregrasp_starts()
+            if help_starts and cfg.privileges.pregrasp_start_fraction > 0
+            else {}
         )
         # When recording, the last step before any reset: arm+finger positions at every
         # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3).
@@ -149,12 +161,6 @@ class BoxEnv:
         self.step_finger_target: np.ndarray | None = None
         self.step_tcp_pos: np.ndarray | None = None
         self.step_object_pos: np.ndarray | None = None
-        # Orientation of the TCP in the nominal start pose (the keyframe, no joint offsets):
-        # the zero of the orientation action, the same for every seed and environment.
-        data = mujoco.MjData(m)
-        mujoco.mj_resetDataKeyframe(m, data, 0)
-        mujoco.mj_kinematics(m, data)
-        self._tcp_rot0 = data.site_xmat[self._tcp_site].reshape(3, 3).copy()
         self.reset(np.arange(n))
 
     # ----------------------------------------------------------------- privileges
@@ -183,18 +189,8 @@ class BoxEnv:
         )
         self._randomize(ids)
         self.helped[ids] = False
-        if stage == 1 and self._pregrasp_q is not None:
-            helped = ids[
-                self.rng.uniform(size=len(ids)) < self.cfg.privileges.pregrasp_start_fraction
-            ]
-            cx, cy, _ = self.cfg.randomization.object_pose_center
-            self._set_poses(
-                helped,
-                np.tile(self._pregrasp_q, (len(helped), 1)),
-                np.tile([cx, cy], (len(helped), 1)),
-                np.zeros(len(helped)),
-            )
-            self.helped[helped] = True
+        if self._pregrasp:
+            self._start_helped(ids, delta_r)
         self._mocap[ids, 0] = self._vt_offset - np.array([0.0, 0.0, 1.0]) * delta_r
         g = self.cfg.goal
         self.goal[ids] = self.rng.uniform(
@@ -209,6 +205,41 @@ class BoxEnv:
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
+
+    def _pregrasp_starts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Pre-grasp start kinds: name -> (arm joints (7,) rad, box centre (x, y) m)."""
+        cfg = self.cfg
+        cx, cy, _ = cfg.randomization.object_pose_center
+        half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
+        box_y = {"through": cy}
+        if not cfg.scene.walls:  # walls keep the box from overhanging
+            edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+            box_y["edge"] = edge + cfg.privileges.pregrasp_overhang_m - half_y
+        starts = {}
+        for kind, y in box_y.items():
+            tcp = np.array([cx, y + half_y - 0.015, TABLE_TOP_Z + half_z])  # 1.5 cm deep
+            q = _side_grasp_q(self.model, self._tcp_site, tcp, cfg.control.ik_damping)
+            starts[kind] = (q, np.array([cx, y]))
+        return starts
+
+    def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
+        """Put a `pregrasp_start_fraction` of `ids` into a pre-grasp start valid at delta_r."""
+        pc = self.cfg.privileges
+        kinds = [
+            k
+            for k in self._pregrasp
+            if k != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
+        ]
+        chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
+        if not kinds or not len(chosen):
+            return
+        pick = self.rng.integers(len(kinds), size=len(chosen))
+        for j, kind in enumerate(kinds):
+            sel = chosen[pick == j]
+            q, xy = self._pregrasp[kind]
+            n = len(sel)
+            self._set_poses(sel, np.tile(q, (n, 1)), np.tile(xy, (n, 1)), np.zeros(n))
+            self.helped[sel] = True
 
     def _randomize(self, ids: np.ndarray) -> None:
         """Named events; distributions in RandomizationConfig. Records what was drawn."""
@@ -393,22 +424,13 @@ class BoxEnv:
 
     # ----------------------------------------------------------------- step
     def _ik_targets(self, action: np.ndarray) -> np.ndarray:
-        """Joint targets (N, 7) rad toward the commanded TCP pose, by damped least squares."""
+        """Joint targets (N, 7) rad for the commanded TCP increment, by damped least squares."""
         c = self.cfg.control
-        jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), self.tcp_pos())
+        tcp = self.tcp_pos()
+        jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), tcp)
         jac = np.concatenate([jacp, jacr], axis=1)[:, :, self._arm_dadr]  # (N, 6, 7)
-        target_pos = np.asarray(c.workspace_center_m) + action[:, 0:3] * np.asarray(
-            c.workspace_half_m
-        )
-        dp = target_pos - self.tcp_pos()
-        dp *= np.minimum(1.0, c.max_pos_step_m / (np.linalg.norm(dp, axis=1) + 1e-9))[:, None]
-        target_rot = _rodrigues(action[:, 3:6] * c.rot_range_rad) @ self._tcp_rot0
-        current = self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
-        # Orientation error 0.5 * sum_i cur_i x tgt_i (columns): the rotation vector for small
-        # errors, saturating (same direction) for large ones.
-        dw = 0.5 * np.cross(current, target_rot, axis=1).sum(axis=2)
-        dw *= np.minimum(1.0, c.max_rot_step_rad / (np.linalg.norm(dw, axis=1) + 1e-9))[:, None]
-        err = np.concatenate([dp, dw], axis=1)
+        target = np.clip(tcp + action[:, 0:3] * c.pos_step_m, c.workspace_low_m, c.workspace_high_m)
+        err = np.concatenate([target - tcp, action[:, 3:6] * c.rot_step_rad], axis=1)
         jjt = jac @ jac.transpose(0, 2, 1) + (c.ik_damping**2) * np.eye(6)
         dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
         target = self.arm_q() + dq
@@ -517,27 +539,13 @@ class BoxEnv:
         return at_goal & held & arm_ok & fingers_ok & lifted
 
 
-def _rodrigues(rotvec: np.ndarray) -> np.ndarray:
-    """Rotation matrices (N, 3, 3) from rotation vectors (N, 3), rad."""
-    angle = np.linalg.norm(rotvec, axis=1)
-    axis = rotvec / np.maximum(angle, 1e-12)[:, None]
-    x, y, z = axis.T
-    zero = np.zeros_like(x)
-    k = np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=1).reshape(-1, 3, 3)
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1 - c) * (k @ k)
-
-
-def _pregrasp_q(model: mujoco.MjModel, tcp_site: int, cfg: TaskConfig) -> np.ndarray:
-    """Arm joints (7,) rad with the open hand beside the box's +y edge, fingers closing
-    vertically around it (the lower one below the table top: stage 1 only), box at the pose
-    centre with yaw 0. Damped least squares from the start pose, kinematics only."""
+def _side_grasp_q(
+    model: mujoco.MjModel, tcp_site: int, target_pos: np.ndarray, damping: float
+) -> np.ndarray:
+    """Arm joints (7,) rad with the TCP at `target_pos` (3,) m, approaching along -y with the
+    fingers closing along z. Damped least squares from the start pose, kinematics only."""
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
-    cx, cy, _ = cfg.randomization.object_pose_center
-    half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
-    target_pos = np.array([cx, cy + half_y - 0.015, TABLE_TOP_Z + half_z])  # 1.5 cm deep
-    target_rot = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # approach -y, close along z
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
     for _ in range(200):
         mujoco.mj_kinematics(model, data)
@@ -545,12 +553,10 @@ def _pregrasp_q(model: mujoco.MjModel, tcp_site: int, cfg: TaskConfig) -> np.nda
         rot = data.site_xmat[tcp_site].reshape(3, 3)
         err = np.r_[
             target_pos - data.site_xpos[tcp_site],
-            0.5 * np.cross(rot, target_rot, axis=0).sum(axis=1),
+            0.5 * np.cross(rot, SIDE_GRASP_ROT, axis=0).sum(axis=1),
         ]
         mujoco.mj_jacSite(model, data, jacp, jacr, tcp_site)
         jac = np.vstack([jacp, jacr])[:, :7]
-        data.qpos[:7] += jac.T @ np.linalg.solve(
-            jac @ jac.T + cfg.control.ik_damping**2 * np.eye(6), err
-        )
+        data.qpos[:7] += jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), err)
         data.qpos[:7] = np.clip(data.qpos[:7], model.jnt_range[:7, 0], model.jnt_range[:7, 1])
     return data.qpos[:7].copy()

@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 
 from privreal.tasks.config import ControlConfig, TaskConfig, task_config
-from privreal.tasks.env import OBS_LAYOUT
+from privreal.tasks.env import OBS_LAYOUT, TOP_DOWN_ROT
 
 
 def _slices() -> dict[str, slice]:
@@ -30,6 +30,29 @@ def cube_config(randomization: str = "none") -> TaskConfig:
     return cfg.replace(scene=dataclasses.replace(cfg.scene, box_size_m=(0.05, 0.05, 0.05)))
 
 
+def toward(
+    obs: np.ndarray,
+    target_pos: np.ndarray,
+    target_rot: np.ndarray | None = None,
+    max_offset_m: float = 0.02,
+) -> np.ndarray:
+    """Pose-increment actions (N, 6) that move the TCP toward `target_pos` (N, 3) m and, if
+    given, the orientation `target_rot` (3, 3) (columns in world). The position offset is
+    at most `max_offset_m` (2 cm: the hand moves about 0.16 m/s, gentle with a held box)."""
+    control = ControlConfig()
+    step = target_pos - obs[:, S["tcp_pos"]]
+    step *= np.minimum(1.0, max_offset_m / (np.linalg.norm(step, axis=1) + 1e-9))[:, None]
+    action = np.zeros((len(obs), 6))
+    action[:, 0:3] = step / control.pos_step_m
+    if target_rot is not None:
+        r6 = obs[:, S["tcp_rot6"]].reshape(-1, 3, 2)
+        current = np.concatenate([r6, np.cross(r6[:, :, 0], r6[:, :, 1])[:, :, None]], axis=2)
+        # 0.5 * sum_i cur_i x tgt_i (columns): the rotation vector for small errors.
+        dw = 0.5 * np.cross(current, np.broadcast_to(target_rot, current.shape), axis=1).sum(2)
+        action[:, 3:6] = np.clip(dw / control.rot_step_rad, -1.0, 1.0)
+    return action
+
+
 def pick_and_lift(obs: np.ndarray) -> np.ndarray:
     """(N, 57) observation -> (N, 9) action: above the cube, descend, close, lift to the goal."""
     tcp, obj, goal = obs[:, S["tcp_pos"]], obs[:, S["obj_pos"]], obs[:, S["goal"]]
@@ -42,13 +65,8 @@ def pick_and_lift(obs: np.ndarray) -> np.ndarray:
     grasp_point = obj + np.array([0.0, 0.0, 0.012])  # keeps the finger tips off the table
     target = np.where(centred[:, None], grasp_point, above)
     target = np.where(holding[:, None], goal, target)
-    control = ControlConfig()
-    center, half = np.asarray(control.workspace_center_m), np.asarray(control.workspace_half_m)
-    # Hold still while the fingers close, else aim at the target (absolute pose actions).
-    step = target - tcp  # at most 2 cm per control step (0.5 m/s)
-    target = tcp + step * np.minimum(1.0, 0.02 / (np.linalg.norm(step, axis=1) + 1e-9))[:, None]
-    target = np.where((closing & ~holding)[:, None], tcp, target)
+    target = np.where((closing & ~holding)[:, None], tcp, target)  # hold while closing
     action = np.zeros((len(obs), 9))
-    action[:, 0:3] = np.clip((target - center) / half, -1.0, 1.0)
+    action[:, 0:6] = toward(obs, target, TOP_DOWN_ROT)
     action[:, 6] = np.where(closing, -1.0, 1.0)
     return action

@@ -43,6 +43,7 @@ METRICS_COLUMNS = (
     "collect_s",
     "update_s",
     "curriculum_success_rate",
+    "helped_success_rate",
 )
 
 
@@ -108,7 +109,7 @@ def train(s: TrainSettings) -> dict:
         if resumed
         else Curriculum(s.curriculum, cfg.privileges)
     )
-    env = BoxEnv(cfg, s.num_envs, seed=s.seed, nthread=s.nthread)
+    env = BoxEnv(cfg, s.num_envs, seed=s.seed, nthread=s.nthread, help_starts=True)
     venv = PrivilegedVecEnv(env, curriculum)
     with contextlib.redirect_stdout(sys.stderr):  # rsl-rl prints the models; keep stdout clean
         runner = OnPolicyRunner(venv, ppo.runner_cfg(), log_dir=None, device="cpu")
@@ -190,6 +191,9 @@ def train(s: TrainSettings) -> dict:
             "collect_s": t1 - t0,
             "update_s": t2 - t1,
             "curriculum_success_rate": float("nan") if cur_rate is None else cur_rate,
+            "helped_success_rate": st["helped_successes"] / st["helped_episodes"]
+            if st["helped_episodes"]
+            else float("nan"),
         }
         _append_metrics(metrics_path, row)
         for key, value in row.items():

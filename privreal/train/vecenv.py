@@ -36,9 +36,11 @@ class PrivilegedVecEnv(VecEnv):
         self.stats = {
             "steps": 0,
             "gate_open": 0,
-            "episodes": 0,
+            "episodes": 0,  # finished episodes from ordinary starts
             "successes": 0,
             "returns": [],
+            "helped_episodes": 0,  # finished episodes from pre-grasp starts
+            "helped_successes": 0,
             "terms": {},
         }
 
@@ -66,11 +68,14 @@ class PrivilegedVecEnv(VecEnv):
             st["terms"][name] = st["terms"].get(name, 0.0) + float(value.sum())
         idx = np.flatnonzero(done)
         if len(idx):
-            st["episodes"] += len(idx)
-            st["successes"] += int(r.success[idx].sum())
-            st["returns"].extend(self._returns[idx].tolist())
-            self._returns[idx] = 0.0
+            helped = idx[r.finished_helped[idx]]
             counted = idx[~r.finished_helped[idx]]  # pre-grasp starts never count
+            st["episodes"] += len(counted)
+            st["successes"] += int(r.success[counted].sum())
+            st["returns"].extend(self._returns[counted].tolist())
+            st["helped_episodes"] += len(helped)
+            st["helped_successes"] += int(r.success[helped].sum())
+            self._returns[idx] = 0.0
             self.curriculum.record(
                 r.success[counted].tolist(), r.finished_versions[counted].tolist()
             )
