@@ -38,7 +38,9 @@ def test_library_holds_checked_segmented_trajectories(library_path):
         kinds = [type(s) for s in traj.steps]
         assert kinds[0] is ArmSegment and GripperAction in kinds
         grasp = next(s for s in traj.steps if isinstance(s, GripperAction))
-        assert grasp.action == "grasp" and 0.04 < grasp.width_m < 0.06  # the 5 cm cube
+        # The 5 cm cube, yawed up to 30 deg under fingers that stay square to the robot:
+        # from 5 cm (square) to 5 * (cos 30 + sin 30) = 6.8 cm (across the corners).
+        assert grasp.action == "grasp" and 0.04 < grasp.width_m < 0.07
         assert np.array_equal(traj.steps[0].q[0], traj.start_q)
         held = [s.payload_kg for s in traj.steps if isinstance(s, ArmSegment)]
         assert held[0] == 0.0 and held[-1] > 0.0, "the last segment carries the cube"

@@ -188,9 +188,6 @@ class BoxEnv:
             version,
         )
         self._randomize(ids)
-        self.helped[ids] = False
-        if self._pregrasp:
-            self._start_helped(ids, delta_r)
         self._mocap[ids, 0] = self._vt_offset - np.array([0.0, 0.0, 1.0]) * delta_r
         g = self.cfg.goal
         self.goal[ids] = self.rng.uniform(
@@ -199,8 +196,11 @@ class BoxEnv:
         self.step_count[ids] = 0
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
+        self.helped[ids] = False
+        if self._pregrasp:
+            self._start_helped(ids, delta_r)
         self._ctrl[ids, :7] = self._qpos[ids][:, self._arm_qadr]
-        self._ctrl[ids, 7] = 0.04
+        self._ctrl[ids, 7] = self.finger_target[ids]
         self._xfrc[ids] = 0.0
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
@@ -217,13 +217,14 @@ class BoxEnv:
             box_y["edge"] = edge + cfg.privileges.pregrasp_overhang_m - half_y
         starts = {}
         for kind, y in box_y.items():
-            tcp = np.array([cx, y + half_y - 0.015, TABLE_TOP_Z + half_z])  # 1.5 cm deep
+            tcp = np.array([cx, y + half_y - 0.025, TABLE_TOP_Z + half_z])  # 2.5 cm deep
             q = _side_grasp_q(self.model, self._tcp_site, tcp, cfg.control.ik_damping)
             starts[kind] = (q, np.array([cx, y]))
         return starts
 
     def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
-        """Put a `pregrasp_start_fraction` of `ids` into a pre-grasp start valid at delta_r."""
+        """Put a `pregrasp_start_fraction` of `ids` into a grasp start valid at delta_r: the
+        hand around the box's +y end, fingers touching it and commanded closed."""
         pc = self.cfg.privileges
         kinds = [
             k
@@ -239,6 +240,11 @@ class BoxEnv:
             q, xy = self._pregrasp[kind]
             n = len(sel)
             self._set_poses(sel, np.tile(q, (n, 1)), np.tile(xy, (n, 1)), np.zeros(n))
+            touch = self.half_size[sel, 2]  # per finger: half the box height
+            q = self._qpos[sel]
+            q[:, self._finger_qadr] = touch[:, None]
+            self._qpos[sel] = q
+            self.finger_target[sel] = 0.0  # as after a "close" command: squeezing
             self.helped[sel] = True
 
     def _randomize(self, ids: np.ndarray) -> None:
