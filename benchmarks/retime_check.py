@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from privreal.check import check_segment
+from privreal.check import Table, check_segment
 from privreal.retime import retime
 from privreal.retime.samples import random_smooth_path
 from privreal.retime.toppra_profile import path_through, time_optimal
@@ -21,6 +21,7 @@ from privreal.robot.limits import load_limits
 SEEDS = range(10)
 SAFETY = 0.5
 N_WAYPOINTS, N_HARMONICS = 160, 8  # about 5-6 s of motion per path at safety 0.5
+TABLE = Table(0.0, (0.2, 0.8, -0.25, 0.25))  # the simulation scene's table, as distill checks it
 
 
 def measure() -> dict:
@@ -39,7 +40,7 @@ def measure() -> dict:
         t1 = time.perf_counter()
         res = retime(wp, limits, safety=SAFETY)
         t2 = time.perf_counter()
-        check_segment(res.segment, limits, table_z=0.0)
+        check_segment(res.segment, limits, table=TABLE)
         t3 = time.perf_counter()
         t_toppra, t_retime, t_check = t_toppra + t1 - t0, t_retime + t2 - t1, t_check + t3 - t2
         motion += res.segment.duration_s

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from privreal import check
+from privreal.check import Table
 from privreal.check.kinematic import differences
+from privreal.errors import BadInput
 from privreal.io.atomic import atomic_path
 from privreal.robot.limits import RobotLimits
 from privreal.trajectory import CONTROL_DT, Library, Trajectory
@@ -24,9 +26,27 @@ WARN_MARK = "!"  # over a recommended limit: reported only
 
 
 def run_checks(traj: Trajectory, limits: RobotLimits, provenance: dict) -> dict[str, dict]:
-    """Every check of privreal.check on `traj`; the table height comes from the provenance
-    ("table_z_m", m, in the robot base frame, as distill writes it; absent: no table check)."""
-    return check.check_trajectory(traj, limits, provenance.get("table_z_m"))
+    """Every check of privreal.check on `traj`, against the provenance's table (table_of)."""
+    return check.check_trajectory(traj, limits, table_of(provenance))
+
+
+def table_of(provenance: dict) -> Table | None:
+    """The table of a library's provenance, robot base frame, m, as distill writes it:
+    "table_z_m" (top height) and "table_xy_bounds_m" ([xmin, xmax, ymin, ymax]) -> that
+    footprint; "table_z_m" alone (libraries written before the footprint) -> an infinite
+    plane; neither -> None (no table check). Raises BadInput on malformed values."""
+    z, bounds = provenance.get("table_z_m"), provenance.get("table_xy_bounds_m")
+    if z is None and bounds is None:
+        return None
+    try:
+        if z is None:
+            raise ValueError("table_xy_bounds_m without table_z_m")
+        return Table(z, None if bounds is None else tuple(bounds))
+    except (TypeError, ValueError) as exc:
+        raise BadInput(
+            f"the library's provenance has a malformed table ({exc}); regenerate it with "
+            "`privreal distill`"
+        ) from None
 
 
 def is_hard(result: dict) -> bool:

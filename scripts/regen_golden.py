@@ -50,7 +50,9 @@ def golden_provenance() -> dict:
         "randomization": {},
         "robot": "panda",
         "limits": load_limits("panda").to_dict(),
-        "table_z_m": 0.0,  # the table check runs on the golden export too
+        # the table check runs on the golden export too, with the scene table's footprint
+        "table_z_m": 0.0,
+        "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25],
     }
 
 

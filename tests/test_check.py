@@ -4,7 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from privreal.check import check_segment, check_trajectory
+from privreal.check import Table, check_segment, check_trajectory
+from privreal.errors import BadInput
+from privreal.report import table_of
 from privreal.robot.limits import load_limits
 from privreal.robot.pinocchio_model import load_panda
 from privreal.trajectory import ArmSegment, Trajectory
@@ -13,6 +15,9 @@ PANDA = load_limits("panda")
 FR3 = load_limits("fr3")
 HOME = np.array([0.0, 0.0, 0.0, -1.5708, 0.0, 1.5708, -0.7853])  # rad
 DT = 1e-3
+# The simulation scene's table (privreal.sim.scene): top at z = 0, x 0.2..0.8, y -0.25..0.25.
+TABLE = Table(0.0, (0.2, 0.8, -0.25, 0.25))
+PLANE = Table(0.0, None)  # the same top as an infinite plane (libraries without a footprint)
 
 
 def smoothstep7(tau: np.ndarray) -> np.ndarray:
@@ -50,7 +55,7 @@ def peak_fd_velocity(seg: ArmSegment, joint: int) -> float:
 
 
 def test_smooth_slow_move_passes_everything():
-    checks = check_segment(move(0, 0.5, 2.0), PANDA, table_z=0.0)
+    checks = check_segment(move(0, 0.5, 2.0), PANDA, table=TABLE)
     assert failed(checks) == set()
     assert 0.0 < checks["velocity"]["worst"] < 1.0
 
@@ -61,7 +66,7 @@ def test_velocity_two_percent_over_fails_only_velocity():
     unit = move(0, 1.0, 2.0, q0=HOME - [1.0, 0, 0, 0, 0, 0, 0])
     amplitude = 1.02 * PANDA.dq_max_effective[0] / peak_fd_velocity(unit, 0)
     seg = move(0, amplitude, 2.0, q0=HOME - [1.0, 0, 0, 0, 0, 0, 0])
-    checks = check_segment(seg, PANDA, table_z=0.0)
+    checks = check_segment(seg, PANDA, table=TABLE)
     assert failed(checks) == {"velocity"}
     assert checks["velocity"]["worst"] == pytest.approx(1.02, abs=1e-9)
     assert checks["velocity"]["at"]["joint"] == 0
@@ -74,7 +79,7 @@ def test_acceleration_two_percent_over_fails_only_acceleration():
     unit = move(0, 1.0, 0.3)
     peak = np.max(np.abs(np.diff(unit.q[:, 0], n=2))) / DT**2
     seg = move(0, 1.02 * PANDA.ddq_max_effective[0] / peak, 0.3)
-    checks = check_segment(seg, PANDA, table_z=0.0)
+    checks = check_segment(seg, PANDA, table=TABLE)
     assert failed(checks) == {"acceleration"}
     assert checks["acceleration"]["worst"] == pytest.approx(1.02, abs=1e-9)
 
@@ -85,7 +90,7 @@ def test_jerk_two_percent_over_fails_only_jerk():
     q = np.repeat(HOME[None], 40, axis=0)
     d = 1.02 * PANDA.dddq_max_effective[6] * DT**3 / 3
     q[20, 6] += d
-    checks = check_segment(_segment(q), PANDA, table_z=0.0)
+    checks = check_segment(_segment(q), PANDA, table=TABLE)
     assert failed(checks) == {"jerk"}
     assert checks["jerk"]["worst"] == pytest.approx(1.02, rel=1e-6)
     assert checks["jerk"]["at"] == {"segment": 0, "sample": 21, "joint": 6}
@@ -95,7 +100,7 @@ def test_position_two_percent_over_fails_only_position():
     q = HOME.copy()
     half = (PANDA.q_max[0] - PANDA.q_min[0]) / 2
     q[0] = PANDA.q_max[0] + 0.02 * half  # 1.02 x the half range from the centre (0)
-    checks = check_segment(hold(q), PANDA, table_z=0.0)
+    checks = check_segment(hold(q), PANDA, table=TABLE)
     assert failed(checks) == {"position"}
     assert checks["position"]["worst"] == pytest.approx(1.02)
 
@@ -111,7 +116,7 @@ def test_torque_two_percent_over_fails_only_torque():
     ratio0, slope = np.abs(tau[0]) / PANDA.tau_max, np.abs(tau[1] - tau[0]) / PANDA.tau_max
     loaded = slope > 1e-9  # joints the payload's weight acts on
     payload = float(np.min((1.02 - ratio0[loaded]) / slope[loaded]))
-    checks = check_segment(hold(q, payload_kg=payload), PANDA, table_z=0.0)
+    checks = check_segment(hold(q, payload_kg=payload), PANDA, table=TABLE)
     assert failed(checks) == {"torque"}
     assert checks["torque"]["worst"] == pytest.approx(1.02, abs=1e-6)
 
@@ -124,24 +129,100 @@ def test_gravity_torque_at_srdf_default_pose():
 
 def test_folded_arm_fails_self_collision():
     # Elbow folded fully (q4 = -3.0), shoulder forward and q3 turned: link 2 meets the hand.
-    checks = check_segment(hold([0, 1.7, 2.8, -3.0, 0, 0.2, 0]), PANDA, table_z=None)
+    checks = check_segment(hold([0, 1.7, 2.8, -3.0, 0, 0.2, 0]), PANDA, table=None)
     assert "self_collision" in failed(checks)
     assert "panda_link2" in checks["self_collision"]["pair"]
-    assert check_segment(hold(HOME), PANDA, table_z=None)["self_collision"]["ok"]
+    assert check_segment(hold(HOME), PANDA, table=None)["self_collision"]["ok"]
 
 
 def test_table_above_links_fails_only_table():
     # At HOME the lowest non-base geometry is link 1's mesh at z = 0.141 m.
-    ok = check_segment(hold(HOME), PANDA, table_z=0.0)["table"]
+    ok = check_segment(hold(HOME), PANDA, table=PLANE)["table"]
     assert ok["ok"] and ok["min_z_m"] == pytest.approx(0.141, abs=2e-3)
-    checks = check_segment(hold(HOME), PANDA, table_z=0.2)
+    assert ok["limit"] == 0.0 and ok["xy_bounds_m"] is None
+    checks = check_segment(hold(HOME), PANDA, table=Table(0.2, None))
     assert failed(checks) == {"table"}
+
+
+# TCP 4 cm below the table top, pointing down, 0.55 m out along joint 1's angle; the finger
+# pads reach 9.5 mm below the TCP. Turning joint 1 turns the arm about the vertical axis, so
+# every height stays the same: at q1 = 0 the hand is over the table (TCP (0.55, 0)); at
+# q1 = 0.8 it is beyond the table's y = 0.25 edge (TCP (0.383, 0.395); hand and fingers span
+# y 0.31..0.48) while the parts of the arm still over the table are 0.37 m up; at q1 = pi/2
+# the whole arm is at x < 0.2, nowhere over the table.
+LOW_REACH = np.array([0.0, 0.728, 0.0, -2.12, 0.0, 2.848, -0.785])
+LOW_REACH_PAD_Z = -0.0496  # m: the finger pads' lowest point
+
+
+def turned(q1: float) -> np.ndarray:
+    q = LOW_REACH.copy()
+    q[0] = q1
+    return q
+
+
+def tcp_position(q: np.ndarray) -> np.ndarray:
+    pm = load_panda()
+    data = pm.model.createData()
+    pin.forwardKinematics(pm.model, data, q)
+    return pin.updateFramePlacement(pm.model, data, pm.tcp_frame).translation
+
+
+def test_low_reach_places_the_hand_where_the_table_tests_rely_on():
+    np.testing.assert_allclose(tcp_position(turned(0.0)), [0.550, 0.0, -0.040], atol=1e-3)
+    np.testing.assert_allclose(tcp_position(turned(0.8)), [0.383, 0.395, -0.040], atol=1e-3)
+    # the hand reaches about 0.085 m from the TCP in x and y: beyond the edge at q1 = 0.8
+    assert tcp_position(turned(0.8))[1] - 0.1 > TABLE.xy_bounds_m[3]
+
+
+def test_hand_below_the_top_beyond_the_edge_fails_only_the_infinite_plane():
+    seg = hold(turned(0.8))
+    beyond = check_segment(seg, PANDA, table=TABLE)
+    assert failed(beyond) == set()
+    assert beyond["table"]["worst"] == 0.0
+    assert beyond["table"]["min_z_m"] == pytest.approx(0.373, abs=2e-3)  # link 5, over the top
+    assert beyond["table"]["xy_bounds_m"] == [0.2, 0.8, -0.25, 0.25]
+    plane = check_segment(seg, PANDA, table=PLANE)
+    assert failed(plane) == {"table"}
+    assert plane["table"]["min_z_m"] == pytest.approx(LOW_REACH_PAD_Z, abs=1e-3)
+    # 1 + depth / 1 cm: 4.96 cm deep reads 5.96
+    assert plane["table"]["worst"] == pytest.approx(1 - plane["table"]["min_z_m"] / 0.01)
+    assert plane["table"]["worst"] == pytest.approx(5.96, abs=0.1)
+
+
+def test_hand_below_the_top_over_the_table_fails_both():
+    beyond = check_segment(hold(turned(0.8)), PANDA, table=PLANE)["table"]
+    for table in (TABLE, PLANE):
+        checks = check_segment(hold(turned(0.0)), PANDA, table=table)
+        assert failed(checks) == {"table"}
+        # the same pads, at the same height as beyond the edge (joint 1 keeps heights)
+        assert checks["table"]["min_z_m"] == pytest.approx(beyond["min_z_m"], abs=1e-9)
+        assert checks["table"]["worst"] == pytest.approx(beyond["worst"], abs=1e-6)
+
+
+def test_arm_nowhere_over_the_footprint_reports_no_height():
+    res = check_segment(hold(turned(np.pi / 2)), PANDA, table=TABLE)["table"]
+    assert res["ok"] and res["worst"] == 0.0
+    assert res["min_z_m"] is None and res["at"]["sample"] is None
+
+
+def test_table_of_provenance():
+    assert table_of({"table_z_m": 0.0, "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25]}) == TABLE
+    assert table_of({"table_z_m": 0.0}) == PLANE  # libraries written before the footprint
+    assert table_of({}) is None
+    for bad in (
+        {"table_z_m": 0.0, "table_xy_bounds_m": [0.8, 0.2, -0.25, 0.25]},
+        {"table_z_m": 0.0, "table_xy_bounds_m": [0.2, 0.8]},
+        {"table_z_m": "top", "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25]},
+        {"table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25]},
+    ):
+        with pytest.raises(BadInput):
+            table_of(bad)
 
 
 def test_ending_in_motion_fails_only_at_rest():
     full = move(0, 0.5, 2.0)
     seg = _segment(full.q[:1000])  # cut at mid-move: last row moves at ~0.55 rad/s
-    checks = check_segment(seg, PANDA, table_z=0.0)
+    checks = check_segment(seg, PANDA, table=TABLE)
     assert failed(checks) == {"at_rest"}
     assert checks["at_rest"]["at"]["sample"] == 999
 
@@ -151,7 +232,7 @@ def test_fr3_elbow_faster_than_1p5_fails_only_elbow():
     q0 = np.array([0.0, 0.0, -1.0, -1.5708, 0.0, 1.5708, 0.0])
     unit = move(2, 1.0, 2.0, q0=q0)
     seg = move(2, 1.6 / peak_fd_velocity(unit, 2), 2.0, q0=q0)
-    checks = check_segment(seg, FR3, table_z=0.0)
+    checks = check_segment(seg, FR3, table=TABLE)
     assert failed(checks) == {"elbow_velocity"}
     assert not checks["elbow_velocity"]["necessary"]
     assert checks["elbow_velocity"]["worst"] == pytest.approx(1.6 / 1.5)
@@ -160,11 +241,11 @@ def test_fr3_elbow_faster_than_1p5_fails_only_elbow():
 def test_trajectory_worst_segment_and_start():
     slow, fast = move(0, 0.2, 2.0), move(0, 0.2, 1.0, q0=HOME + [0.2, 0, 0, 0, 0, 0, 0])
     traj = Trajectory(id="t", object_pose=(0.5, 0.0, 0.0), start_q=HOME.copy(), steps=[slow, fast])
-    checks = check_trajectory(traj, PANDA, table_z=0.0)
+    checks = check_trajectory(traj, PANDA, table=TABLE)
     assert failed(checks) == set()
     assert checks["velocity"]["at"]["segment"] == 1
     traj.start_q = HOME + 1e-6
-    assert failed(check_trajectory(traj, PANDA, table_z=0.0)) == {"start"}
+    assert failed(check_trajectory(traj, PANDA, table=TABLE)) == {"start"}
 
 
 def test_stale_or_nan_stored_columns_fail_only_columns():

@@ -32,6 +32,9 @@ def library_path(tmp_path_factory):
 def test_library_holds_checked_segmented_trajectories(library_path):
     lib = read_library(library_path)
     assert lib.provenance["robot"] == "panda" and lib.provenance["seed"] == 0
+    # The scene's table (centre (0.5, 0) +- half size (0.3, 0.25)), top at z = 0.
+    assert lib.provenance["table_z_m"] == 0.0
+    assert lib.provenance["table_xy_bounds_m"] == pytest.approx([0.2, 0.8, -0.25, 0.25])
     rates = [t.replay_success_rate for t in lib.trajectories]
     assert rates == sorted(rates, reverse=True), "ordered by robustness"
     for traj in lib.trajectories:
@@ -44,6 +47,7 @@ def test_library_holds_checked_segmented_trajectories(library_path):
         assert np.array_equal(traj.steps[0].q[0], traj.start_q)
         held = [s.payload_kg for s in traj.steps if isinstance(s, ArmSegment)]
         assert held[0] == 0.0 and held[-1] > 0.0, "the last segment carries the cube"
+        assert traj.checks["table"]["xy_bounds_m"] == lib.provenance["table_xy_bounds_m"]
         hard = {k: c for k, c in traj.checks.items() if c["necessary"]}
         assert all(c["ok"] for c in hard.values())
         assert traj.replay_success_rate is not None

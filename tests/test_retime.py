@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from privreal.check import check_segment
+from privreal.check import Table, check_segment
 from privreal.errors import BadInput
 from privreal.retime import retime, retime_path, smooth_and_reduce
 from privreal.retime.samples import HOME_Q, random_smooth_path
@@ -15,6 +15,7 @@ from privreal.robot.limits import load_limits
 from privreal.trajectory import ArmSegment
 
 PANDA = load_limits("panda")
+PLANE = Table(0.0, None)  # table top at z = 0, no footprint: the strictest table check
 FR3 = load_limits("fr3")
 
 
@@ -47,7 +48,7 @@ def test_toppra_alone_fails_the_jerk_check():
     traj = time_optimal(path_through(wp), 0.8 * PANDA.dq_max_effective, a, 500)
     t = np.arange(int(traj.duration / 1e-3) + 1) * 1e-3
     seg = ArmSegment(q=traj(t), dq=traj(t, 1), ddq=traj(t, 2))
-    checks = check_segment(seg, PANDA, table_z=None)
+    checks = check_segment(seg, PANDA, table=None)
     assert not checks["jerk"]["ok"]
     assert checks["jerk"]["worst"] > 1.2
 
@@ -56,7 +57,7 @@ def test_all_equal_waypoints_give_a_short_rest_segment():
     res = retime(np.repeat(HOME_Q[None], 5, axis=0), PANDA)
     assert 2 <= len(res.segment.q) <= 10 and res.toppra_duration_s == 0.0
     assert np.all(res.segment.q == HOME_Q)
-    assert failed_necessary(check_segment(res.segment, PANDA, table_z=0.0)) == set()
+    assert failed_necessary(check_segment(res.segment, PANDA, table=PLANE)) == set()
 
 
 def test_duplicate_waypoints_change_nothing():
@@ -101,7 +102,7 @@ def test_retimed_stream_is_near_toppra_in_time_and_space():
 def test_random_paths_pass_the_independent_checker(seed, n_waypoints, robot, safety):
     wp = random_smooth_path(seed, n_waypoints=n_waypoints, amplitude_rad=0.25)
     seg = retime_path(wp, robot, safety=safety)
-    checks = check_segment(seg, robot, table_z=0.0)
+    checks = check_segment(seg, robot, table=PLANE)
     assert failed_necessary(checks) == set(), {n: checks[n] for n in failed_necessary(checks)}
     for name in ("velocity", "acceleration", "jerk"):
         assert checks[name]["worst"] <= safety + 1e-6

@@ -3,7 +3,7 @@
 import numpy as np
 
 from privreal.check.kinematic import differences, kinematic_checks
-from privreal.check.model_based import cartesian_checks, collision_checks, torque_checks
+from privreal.check.model_based import Table, cartesian_checks, collision_checks, torque_checks
 from privreal.check.result import result
 from privreal.robot.limits import RobotLimits
 from privreal.trajectory import ArmSegment, Trajectory
@@ -30,19 +30,19 @@ NECESSARY = frozenset(
 
 
 def check_segment(
-    seg: ArmSegment, limits: RobotLimits, table_z: float | None, index: int = 0
+    seg: ArmSegment, limits: RobotLimits, table: Table | None, index: int = 0
 ) -> dict[str, dict]:
-    """All checks of one segment (q (T, 7) rad at 1 kHz); table_z: table top height in the
-    robot base frame (m), None to skip the table check. index: reported as at.segment.
+    """All checks of one segment (q (T, 7) rad at 1 kHz); table: the table top and footprint
+    in the robot base frame, None to skip the table check. index: reported as at.segment.
 
     Each result: {"ok", "worst" (fraction of the limit used), "limit" (SI), "at", "necessary"
-    (see NECESSARY)} and for some checks more keys (pair, min_z_m).
+    (see NECESSARY)} and for some checks more keys (pair, min_z_m, xy_bounds_m).
     """
     dq, ddq, _ = differences(seg.q)
     out = kinematic_checks(seg, limits, index)
     out.update(torque_checks(seg, dq, ddq, limits, index))
     out.update(cartesian_checks(seg, limits, index))
-    out.update(collision_checks(seg, table_z, index))
+    out.update(collision_checks(seg, table, index))
     for name, res in out.items():
         res["necessary"] = name in NECESSARY
     return out
@@ -61,16 +61,14 @@ def _worse(a: dict, b: dict) -> dict:
     return b if badness(b) > badness(a) else a
 
 
-def check_trajectory(
-    traj: Trajectory, limits: RobotLimits, table_z: float | None
-) -> dict[str, dict]:
+def check_trajectory(traj: Trajectory, limits: RobotLimits, table: Table | None) -> dict[str, dict]:
     """Worst result of each check over the trajectory's arm segments, plus `start`: start_q
     equals the first row of the first segment and every segment starts where the previous one
     ended (worst = largest gap / START_TOL_RAD)."""
     segments = traj.arm_segments
     out: dict[str, dict] = {}
     for i, seg in enumerate(segments):
-        for name, res in check_segment(seg, limits, table_z, i).items():
+        for name, res in check_segment(seg, limits, table, i).items():
             out[name] = _worse(out[name], res) if name in out else res
     starts = [traj.start_q] + [s.q[-1] for s in segments[:-1]]
     gaps = [np.max(np.abs(seg.q[0] - q0)) for seg, q0 in zip(segments, starts, strict=True)]

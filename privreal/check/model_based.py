@@ -4,6 +4,8 @@ The model is the Panda's (example-robot-data); FR3 streams are judged with it to
 kinematic structure and joint torque limits, close link geometry).
 """
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 
@@ -19,6 +21,32 @@ COLLISION_STRIDE = 10
 BASE_GEOMETRY_PREFIX = "panda_link0"  # the base is bolted to the table: not judged by it
 CONTACT_WORST = 2.0  # "worst" of a self-collision (ok iff worst <= 1, so contact fails)
 PENETRATION_SCALE_M = 0.01  # table: 1 cm below the table top reads worst = 2
+
+
+@dataclasses.dataclass(frozen=True)
+class Table:
+    """The table the arm must not go into, in the robot base frame, m.
+
+    top_z_m: height of the table top. xy_bounds_m: its footprint (xmin, xmax, ymin, ymax); a
+    point is in the table iff it is below the top and inside the footprint (edges included),
+    so links may go below the top beyond the table's edges. None: an infinite plane (every
+    point below the top is in the table).
+    """
+
+    top_z_m: float
+    xy_bounds_m: tuple[float, float, float, float] | None
+
+    def __post_init__(self):
+        object.__setattr__(self, "top_z_m", float(self.top_z_m))
+        if self.xy_bounds_m is None:
+            return
+        bounds = tuple(float(b) for b in self.xy_bounds_m)
+        if len(bounds) != 4 or not (bounds[0] <= bounds[1] and bounds[2] <= bounds[3]):
+            raise ValueError(
+                f"table xy_bounds_m must be (xmin, xmax, ymin, ymax) with xmin <= xmax and "
+                f"ymin <= ymax, got {self.xy_bounds_m}"
+            )
+        object.__setattr__(self, "xy_bounds_m", bounds)
 
 
 def _tcp_motion(pm: PandaModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,42 +121,68 @@ def _vertices(pm: PandaModel) -> list[np.ndarray]:
     return out
 
 
-def collision_checks(seg: ArmSegment, table_z: float | None, index: int) -> dict[str, dict]:
+def _lowest_over_table(
+    rot: np.ndarray, pos: np.ndarray, verts: list[np.ndarray], table: Table
+) -> tuple[float | None, int | None]:
+    """The lowest height (m) of the points over the table's footprint, and the index of its
+    row, given the placements rot (K, G, 3, 3), pos (K, G, 3) of G geometry objects at K rows
+    and their points verts[g] (V_g, 3) in their own frames; (None, None) if no point is ever
+    over the footprint."""
+    lowest = np.full(len(rot), np.inf)
+    for g, v in enumerate(verts):
+        world = v @ rot[:, g].transpose(0, 2, 1) + pos[:, g, None]  # (K, V_g, 3)
+        z = world[..., 2]
+        if table.xy_bounds_m is not None:
+            xmin, xmax, ymin, ymax = table.xy_bounds_m
+            x, y = world[..., 0], world[..., 1]
+            z = np.where((x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax), z, np.inf)
+        np.minimum(lowest, z.min(axis=1), out=lowest)
+    k = int(np.argmin(lowest))
+    return (float(lowest[k]), k) if np.isfinite(lowest[k]) else (None, None)
+
+
+def collision_checks(seg: ArmSegment, table: Table | None, index: int) -> dict[str, dict]:
     """self_collision and table on the collision meshes, every COLLISION_STRIDE rows.
 
     self_collision: worst CONTACT_WORST if any SRDF-enabled pair touches at a checked row, else
-    0.0 (limit 0: no contact); `pair` names the first colliding pair. table: the lowest mesh
-    vertex of every link but the base must stay above table_z (m); worst 0.0 when clear, else
-    1 + penetration / PENETRATION_SCALE_M; `min_z_m` is the lowest vertex height over the checked
-    rows. table_z None skips it.
+    0.0 (limit 0: no contact); `pair` names the first colliding pair. table: no mesh vertex of
+    a link but the base may be in `table` (below its top and inside its footprint); worst 0.0
+    when clear, else 1 + penetration / PENETRATION_SCALE_M; limit: the top's height (m);
+    `min_z_m`: the lowest vertex height over the footprint at the checked rows (None if no
+    vertex is ever over it); `xy_bounds_m`: the footprint (None: infinite plane). table None
+    skips it.
     """
     pm = load_panda(0.0)
     data, gdata = pm.data()
     rows = np.unique(np.r_[np.arange(0, len(seg.q), COLLISION_STRIDE), len(seg.q) - 1])
     names = [g.name for g in pm.geom.geometryObjects]
     judged = [i for i, n in enumerate(names) if not n.startswith(BASE_GEOMETRY_PREFIX)]
-    verts = _vertices(pm)
+    rot, pos = np.empty((len(rows), len(judged), 3, 3)), np.empty((len(rows), len(judged), 3))
     hit, pair = None, None
-    min_z, min_at = np.inf, None
-    for k in rows:
+    for r, k in enumerate(rows):
         if pin.computeCollisions(pm.model, data, pm.geom, gdata, seg.q[k], True) and hit is None:
             cp = pm.geom.collisionPairs[
-                next(i for i, r in enumerate(gdata.collisionResults) if r.isCollision())
+                next(i for i, c in enumerate(gdata.collisionResults) if c.isCollision())
             ]
             hit, pair = int(k), f"{names[cp.first]}-{names[cp.second]}"
-        for i in judged:
+        for j, i in enumerate(judged):
             placement = gdata.oMg[i]
-            z = float(np.min(verts[i] @ placement.rotation[2]) + placement.translation[2])
-            if z < min_z:
-                min_z, min_at = z, int(k)
+            rot[r, j], pos[r, j] = placement.rotation, placement.translation
     out = {
         "self_collision": result(
             0.0 if hit is None else CONTACT_WORST, 0.0, index, hit, None, pair=pair
         )
     }
-    if table_z is None:
-        out["table"] = result(0.0, None, index, None, None, min_z_m=None, skipped=True)
-    else:
-        worst = 0.0 if min_z >= table_z else 1.0 + (table_z - min_z) / PENETRATION_SCALE_M
-        out["table"] = result(worst, table_z, index, min_at, None, min_z_m=min_z)
+    if table is None:
+        out["table"] = result(
+            0.0, None, index, None, None, min_z_m=None, xy_bounds_m=None, skipped=True
+        )
+        return out
+    verts = _vertices(pm)
+    min_z, r = _lowest_over_table(rot, pos, [verts[i] for i in judged], table)
+    top = table.top_z_m
+    worst = 0.0 if min_z is None or min_z >= top else 1.0 + (top - min_z) / PENETRATION_SCALE_M
+    bounds = None if table.xy_bounds_m is None else list(table.xy_bounds_m)
+    at = None if r is None else int(rows[r])
+    out["table"] = result(worst, top, index, at, None, min_z_m=min_z, xy_bounds_m=bounds)
     return out

@@ -9,7 +9,7 @@ import numpy as np
 from tqdm import tqdm
 
 from privreal import __version__
-from privreal.check import check_trajectory
+from privreal.check import Table, check_trajectory
 from privreal.distill.filter import FilterConfig, filter_rollouts
 from privreal.distill.replay import replay_trajectory
 from privreal.distill.rollout import Policy, Rollout, run_rollouts
@@ -19,7 +19,7 @@ from privreal.io.atomic import check_writable_target
 from privreal.io.library import write_library
 from privreal.retime import retime, smooth_and_reduce
 from privreal.robot.limits import RobotLimits, load_limits
-from privreal.sim.scene import TABLE_TOP_Z
+from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import TaskConfig
 from privreal.trajectory import ArmSegment, Library, Trajectory
 
@@ -61,6 +61,7 @@ def distill(
     check_writable_target(out)
     limits = load_limits(dcfg.robot)
     start_q = np.asarray(cfg.scene.initial_arm_q if start_q is None else start_q, dtype=float)
+    table = scene_table(cfg.scene)
     rollouts = run_rollouts(policy, cfg, dcfg.episodes, dcfg.seed, progress=progress)
     successes = sum(r.success for r in rollouts)
     kept, dropped = filter_rollouts(rollouts, dcfg.filter)
@@ -74,7 +75,7 @@ def distill(
         except RetimeFailed:
             dropped["retime_failed"] += 1
             continue
-        traj.checks = check_trajectory(traj, limits, TABLE_TOP_Z)
+        traj.checks = check_trajectory(traj, limits, table)
         # Hard (Franka "necessary") limits decide; recommended ones (torque, torque rate,
         # Cartesian) stay in the checks for validate to report.
         failed = [name for name, c in traj.checks.items() if c["necessary"] and not c["ok"]]
@@ -104,7 +105,8 @@ def distill(
         "randomization": dataclasses.asdict(cfg.randomization),
         "distill_config": dataclasses.asdict(dcfg),
         "start_q": start_q.tolist(),
-        "table_z_m": TABLE_TOP_Z,
+        "table_z_m": table.top_z_m,
+        "table_xy_bounds_m": list(table.xy_bounds_m),
         **(provenance or {}),
     }
     for traj in tqdm(
@@ -120,6 +122,12 @@ def distill(
         "replay_success_rate": trajectories[0].replay_success_rate,
     }
     return summary
+
+
+def scene_table(scene: SceneConfig) -> Table:
+    """The scene's real table (top and footprint, robot base frame), as the checks judge it."""
+    (cx, cy), (hx, hy) = scene.table_center_xy, scene.table_half_xy
+    return Table(TABLE_TOP_Z, (cx - hx, cx + hx, cy - hy, cy + hy))
 
 
 def _trajectory(
