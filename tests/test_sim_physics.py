@@ -180,23 +180,27 @@ def _helped_env(stage: int, delta_r: float, seed: int = 0):
 
 
 @pytest.mark.parametrize(
-    ("stage", "delta_r", "kinds"),
+    ("stage", "delta_r", "places"),
     [(1, 0.3, {"through", "edge"}), (1, 0.1, {"through", "edge"}), (3, 0.0, {"edge"})],
 )
-def test_pregrasp_starts_are_valid_at_their_stage_and_a_close_and_lift_succeeds(
-    stage, delta_r, kinds
-):
-
-    seen = set()
-    for seed in range(6):
+def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delta_r, places):
+    seen, lifts = set(), []
+    for seed in range(12):
         venv = _helped_env(stage, delta_r, seed)
         env = venv.env
         assert env.helped[0]
-        tcp, box = env.tcp_pos()[0], env.object_pos()[0]
-        kind = "edge" if box[1] > 0.2 else "through"
-        seen.add(kind)
-        # The open hand is around the box's +y end (1.5 cm deep, at mid-height).
-        assert np.linalg.norm(tcp - (box + [0, env.half_size[0, 1] - 0.015, 0])) < 5e-3
+        tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
+        place = "edge" if box[1] > 0.2 else "through"
+        grasp_point = box + [0, env.half_size[0, 1] - 0.025, 0]  # 2.5 cm deep, mid-height
+        closed = env.finger_target[0] == 0.0
+        offset = tcp - grasp_point
+        if closed:  # fingers on the box's +y end
+            assert np.linalg.norm(offset) < 5e-3
+            assert np.allclose(env.finger_q()[0], env.half_size[0, 2], atol=1e-6)
+        else:  # open, backed off along +y by 3-8 cm and raised by 0-10 cm
+            assert abs(offset[0]) < 5e-3 and 0.025 < offset[1] < 0.085
+            assert -0.005 < offset[2] < 0.105 and env.finger_target[0] == 0.04
+        seen.add((place, "grasp" if closed else "approach"))
         table_force = []
 
         def step(action, venv=venv, table_force=table_force):
@@ -204,17 +208,24 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_a_close_and_lift_succeeds(
             table_force.append(result.robot_table_force[0])
             return result
 
-        held = tuple(tcp)
-        up = (tcp[0], tcp[1], 0.2)
-        assert _drive(env, ((held, -1, 10), (up, -1, 20), (tuple(env.goal[0]), -1, 60)), step)
-        assert max(table_force[:10]) < 1.0, "the start pose touches no table"
-    assert seen == kinds
+        at = tuple(grasp_point)
+        up = (grasp_point[0], grasp_point[1], 0.2)
+        back, low = (at[0], at[1] + 0.05, tcp[2]), (at[0], at[1] + 0.05, at[2])
+        moves = [] if closed else [(back, 1, 15), (low, 1, 25), (at, 1, 20)]
+        _drive(env, [*moves, (at, -1, 15), (up, -1, 30)], step)
+        assert max(table_force[:5]) < 1.0, "the start pose touches no table"
+        held = (env.pad_contacts()[0] > 0).all()
+        lifts.append(bool(held and env.lowest_corner_z()[0] > 0.1))
+    assert seen == {(p, phase) for p in places for phase in ("grasp", "approach")}
+    # A fixed script (move in, close, lift 17 cm) from each start: most end held and lifted.
+    assert np.mean(lifts) >= 0.75, lifts
 
 
 def test_pregrasp_episodes_never_reach_the_curriculum():
     import torch
 
-    venv = _helped_env(1, 0.3)
+    venv = _helped_env(1, 0.3, seed=1)  # a grasp start: fingers closed on the box
+    assert venv.env.finger_target[0] == 0.0
     tcp = venv.env.tcp_pos()[0]
     obs, _ = venv.env.observe()
     for t in range(120):

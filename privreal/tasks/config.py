@@ -38,8 +38,8 @@ class ControlConfig:
     substeps: int = 8  # physics steps per control step: 8 x 5 ms = 25 Hz control
     pos_step_m: float = 0.05  # per axis at |a| = 1 (realized: about 0.4 m/s)
     rot_step_rad: float = 0.3  # rotation vector per axis at |a| = 1 (realized: 2.5 rad/s)
-    workspace_low_m: tuple[float, float, float] = (0.2, -0.35, -0.3)
-    workspace_high_m: tuple[float, float, float] = (0.8, 0.35, 0.5)
+    workspace_low_m: tuple[float, float, float] = (0.2, -0.45, -0.3)  # table edges +- 0.25
+    workspace_high_m: tuple[float, float, float] = (0.8, 0.45, 0.5)
     ik_damping: float = 0.05
     finger_speed_mps: float = 0.05  # per finger; the Franka Hand closes at <= 0.1 m/s width
 
@@ -97,17 +97,20 @@ class PrivilegeConfig:
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
-    # this fraction of a training env's resets starts with the open hand turned 90 deg
-    # around the box's +y end, fingers closing vertically, box at yaw 0 and x at the pose
-    # centre. Two kinds, drawn among those valid for the episode's physics: "edge" (box
-    # overhanging the +y table edge by pregrasp_overhang_m, hand beyond the edge: valid in
-    # every stage, push-grasp only) and "through" (box at the pose centre, the lower finger
-    # below the table top: only while the virtual table is >= pregrasp_through_min_delta_r_m
-    # below it). Such episodes train the policy but never count for the curriculum, and
-    # evaluation (`play`, `distill`) never uses them.
+    # this fraction of a training env's resets starts with the hand turned 90 deg for a side
+    # grasp of the box's +y end (fingers closing vertically; box at yaw 0, x at the pose
+    # centre). Places: "edge" (box overhanging the +y table edge by pregrasp_overhang_m, hand
+    # beyond the edge: valid in every stage; push-grasp only) and "through" (box at the pose
+    # centre, the lower finger below the table top: only while the virtual table is
+    # >= pregrasp_through_min_delta_r_m below it). Phases: "grasp" (fingers closed on the
+    # box) and "approach" (open hand backed off along +y by U(back) and raised by U(up) m).
+    # Such episodes train the policy but never count for the curriculum, and evaluation
+    # (`play`, `distill`) never uses them.
     pregrasp_start_fraction: float = 0.0
     pregrasp_overhang_m: float = 0.04
     pregrasp_through_min_delta_r_m: float = 0.1
+    pregrasp_approach_back_m: tuple[float, float] = (0.03, 0.08)
+    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.1)
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

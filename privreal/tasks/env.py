@@ -37,6 +37,7 @@ CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1),
 TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
+PREGRASP_APPROACH_POSES = 16  # approach starts per place, solved once by IK
 
 
 @dataclasses.dataclass
@@ -206,45 +207,67 @@ class BoxEnv:
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
 
-    def _pregrasp_starts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Pre-grasp start kinds: name -> (arm joints (7,) rad, box centre (x, y) m)."""
-        cfg = self.cfg
+    def _pregrasp_starts(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+        """Start groups (place, phase) -> (arm joints (n, 7) rad, box centre (x, y) m).
+
+        place: "through" (box at the pose centre) or "edge" (box overhanging the +y edge);
+        phase: "grasp" (hand around the box's +y end, 2.5 cm deep) or "approach" (hand turned
+        the same way, open, backed off along +y and raised: PREGRASP_APPROACH_POSES draws, the
+        unreachable ones dropped)."""
+        cfg, pc = self.cfg, self.cfg.privileges
         cx, cy, _ = cfg.randomization.object_pose_center
         half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
         box_y = {"through": cy}
         if not cfg.scene.walls:  # walls keep the box from overhanging
             edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-            box_y["edge"] = edge + cfg.privileges.pregrasp_overhang_m - half_y
+            box_y["edge"] = edge + pc.pregrasp_overhang_m - half_y
+        rng = np.random.default_rng(0)  # the same bank for every seed
+        offsets = np.stack(
+            [
+                np.zeros(PREGRASP_APPROACH_POSES),
+                rng.uniform(*pc.pregrasp_approach_back_m, size=PREGRASP_APPROACH_POSES),
+                rng.uniform(*pc.pregrasp_approach_up_m, size=PREGRASP_APPROACH_POSES),
+            ],
+            axis=1,
+        )
         starts = {}
-        for kind, y in box_y.items():
-            tcp = np.array([cx, y + half_y - 0.025, TABLE_TOP_Z + half_z])  # 2.5 cm deep
-            q = _side_grasp_q(self.model, self._tcp_site, tcp, cfg.control.ik_damping)
-            starts[kind] = (q, np.array([cx, y]))
+        for place, y in box_y.items():
+            grasp = np.array([cx, y + half_y - 0.025, TABLE_TOP_Z + half_z])
+            for phase, tcps in (("grasp", grasp[None]), ("approach", grasp + offsets)):
+                solved = [
+                    _side_grasp_q(self.model, self._tcp_site, t, cfg.control.ik_damping)
+                    for t in tcps
+                ]
+                q = np.array([s for s in solved if s is not None])  # drop unreachable ones
+                starts[place, phase] = (q, np.array([cx, y]))
         return starts
 
     def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
-        """Put a `pregrasp_start_fraction` of `ids` into a grasp start valid at delta_r: the
-        hand around the box's +y end, fingers touching it and commanded closed."""
+        """Put a `pregrasp_start_fraction` of `ids` into a start group valid at delta_r
+        (uniform over groups, then over a group's poses). Grasp starts have the fingers
+        touching the box and commanded closed; approach starts have them open."""
         pc = self.cfg.privileges
-        kinds = [
-            k
-            for k in self._pregrasp
-            if k != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
+        groups = [
+            g
+            for g in self._pregrasp
+            if g[0] != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
         ]
         chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
-        if not kinds or not len(chosen):
+        if not groups or not len(chosen):
             return
-        pick = self.rng.integers(len(kinds), size=len(chosen))
-        for j, kind in enumerate(kinds):
+        pick = self.rng.integers(len(groups), size=len(chosen))
+        for j, group in enumerate(groups):
             sel = chosen[pick == j]
-            q, xy = self._pregrasp[kind]
+            poses, xy = self._pregrasp[group]
             n = len(sel)
-            self._set_poses(sel, np.tile(q, (n, 1)), np.tile(xy, (n, 1)), np.zeros(n))
-            touch = self.half_size[sel, 2]  # per finger: half the box height
-            q = self._qpos[sel]
-            q[:, self._finger_qadr] = touch[:, None]
-            self._qpos[sel] = q
-            self.finger_target[sel] = 0.0  # as after a "close" command: squeezing
+            q_arm = poses[self.rng.integers(len(poses), size=n)]
+            self._set_poses(sel, q_arm, np.tile(xy, (n, 1)), np.zeros(n))
+            if group[1] == "grasp":
+                touch = self.half_size[sel, 2]  # per finger: half the box height
+                q = self._qpos[sel]
+                q[:, self._finger_qadr] = touch[:, None]
+                self._qpos[sel] = q
+                self.finger_target[sel] = 0.0  # as after a "close" command: squeezing
             self.helped[sel] = True
 
     def _randomize(self, ids: np.ndarray) -> None:
@@ -547,9 +570,10 @@ class BoxEnv:
 
 def _side_grasp_q(
     model: mujoco.MjModel, tcp_site: int, target_pos: np.ndarray, damping: float
-) -> np.ndarray:
+) -> np.ndarray | None:
     """Arm joints (7,) rad with the TCP at `target_pos` (3,) m, approaching along -y with the
-    fingers closing along z. Damped least squares from the start pose, kinematics only."""
+    fingers closing along z, or None if out of reach (residual > 2 mm or 1 deg). Damped
+    least squares from the start pose, kinematics only."""
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
@@ -565,4 +589,5 @@ def _side_grasp_q(
         jac = np.vstack([jacp, jacr])[:, :7]
         data.qpos[:7] += jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), err)
         data.qpos[:7] = np.clip(data.qpos[:7], model.jnt_range[:7, 0], model.jnt_range[:7, 1])
-    return data.qpos[:7].copy()
+    reached = np.linalg.norm(err[:3]) < 2e-3 and np.linalg.norm(err[3:]) < np.radians(1.0)
+    return data.qpos[:7].copy() if reached else None
