@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from privreal.sim.scene import TABLE_TOP_Z
+from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import task_config
 from privreal.tasks.env import SIDE_GRASP_ROT, BoxEnv
 from privreal.tasks.scripted import toward
@@ -12,10 +12,15 @@ DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 
 
 def make_env(stage: int, delta_r: float, alpha: float = 0.85, **privileges) -> BoxEnv:
-    cfg = task_config("push-grasp", randomization="none")
-    if privileges:
-        import dataclasses
+    """One push-grasp env with the hand pointing down (the scene's default start), so the
+    fingers' lower edge is 2 cm below the TCP."""
+    import dataclasses
 
+    cfg = task_config("push-grasp", randomization="none")
+    cfg = cfg.replace(
+        scene=dataclasses.replace(cfg.scene, initial_arm_q=SceneConfig().initial_arm_q)
+    )
+    if privileges:
         cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, **privileges))
     env = BoxEnv(cfg, 1, seed=0, nthread=1)
     env.set_privileges(stage, delta_r, alpha, 0)

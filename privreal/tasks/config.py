@@ -12,6 +12,11 @@ from privreal.errors import BadInput
 from privreal.sim.scene import SceneConfig
 
 TASKS = ("push-grasp", "pivot-grasp")
+# The tasks' start configuration, rad: the TCP 21 cm above the table at (0.5, 0), the hand
+# already turned for a side grasp (approach -y, fingers closing vertically; the hand body
+# then reaches 11 cm below the TCP, so 4 cm above the box). Starting pointing down left a
+# 90 deg wrist turn for exploration to find (docs/RESULTS.md).
+SIDE_GRASP_HOME_Q = (0.3659, 0.5179, 0.0718, -2.0602, -1.2191, 1.3187, 1.8444)
 CURRICULUM_MODES = ("full", "no-stage1", "no-stage2", "none")
 RANDOMIZATION_LEVELS = ("none", "default", "strong")
 
@@ -195,7 +200,7 @@ def task_config(task: str, randomization: str = "default") -> TaskConfig:
         raise BadInput(
             f"unknown randomization {randomization!r}; choose {', '.join(RANDOMIZATION_LEVELS)}"
         )
-    scene = SceneConfig(walls=task == "pivot-grasp")
+    scene = SceneConfig(walls=task == "pivot-grasp", initial_arm_q=SIDE_GRASP_HOME_Q)
     return TaskConfig(
         task=task, scene=scene, randomization=RandomizationConfig(level=randomization)
     )

@@ -238,7 +238,15 @@ class BoxEnv:
                     _side_grasp_q(self.model, self._tcp_site, t, cfg.control.ik_damping)
                     for t in tcps
                 ]
-                q = np.array([s for s in solved if s is not None])  # drop unreachable ones
+                box = np.array([cx, y, TABLE_TOP_Z + half_z])
+                q = np.array(  # drop unreachable poses and open hands touching the box
+                    [
+                        s
+                        for s in solved
+                        if s is not None
+                        and (phase == "grasp" or not _touches_object(self.model, s, box))
+                    ]
+                )
                 starts[place, phase] = (q, np.array([cx, y]))
         return starts
 
@@ -566,6 +574,18 @@ class BoxEnv:
         fingers_ok = ((fingers >= -ft) & (fingers <= 0.04 + ft)).all(axis=1)
         lifted = self.lowest_corner_z() > TABLE_TOP_Z + self.cfg.reward.lift_height_m
         return at_goal & held & arm_ok & fingers_ok & lifted
+
+
+def _touches_object(model: mujoco.MjModel, arm_q: np.ndarray, box_pos: np.ndarray) -> bool:
+    """Whether the robot at arm joints (7,) rad, fingers open, touches the box at (3,) m."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.qpos[:7] = arm_q
+    obj = model.joint("object")
+    data.qpos[model.jnt_qposadr[obj.id] : model.jnt_qposadr[obj.id] + 3] = box_pos
+    mujoco.mj_forward(model, data)
+    object_geom = model.geom("object").id
+    return any(object_geom in (c.geom1, c.geom2) for c in data.contact[: data.ncon])
 
 
 def _side_grasp_q(

@@ -9,6 +9,7 @@ import dataclasses
 
 import numpy as np
 
+from privreal.sim.scene import SceneConfig
 from privreal.tasks.config import ControlConfig, TaskConfig, task_config
 from privreal.tasks.env import OBS_LAYOUT, TOP_DOWN_ROT
 
@@ -25,9 +26,13 @@ S = _slices()
 
 
 def cube_config(randomization: str = "none") -> TaskConfig:
-    """push-grasp with a 5 cm cube instead of the wide box (graspable from above)."""
+    """push-grasp with a 5 cm cube instead of the wide box (graspable from above), starting
+    from the scene's default pose (pointing down)."""
     cfg = task_config("push-grasp", randomization=randomization)
-    return cfg.replace(scene=dataclasses.replace(cfg.scene, box_size_m=(0.05, 0.05, 0.05)))
+    scene = dataclasses.replace(
+        cfg.scene, box_size_m=(0.05, 0.05, 0.05), initial_arm_q=SceneConfig().initial_arm_q
+    )
+    return cfg.replace(scene=scene)
 
 
 def toward(
