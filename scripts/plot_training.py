@@ -1,8 +1,10 @@
 """Learning curves from metrics.csv files, stage switches marked; writes one PNG.
 
 Usage: python scripts/plot_training.py OUT.png LABEL=runs/x/metrics.csv [LABEL=...]
-Panels against env steps: no-privilege eval success, training success (with privileges),
-mean episode return, gate-open fraction; dotted lines where the curriculum changed.
+Panels against env steps: no-privilege eval success, training success (ordinary starts,
+with the episode's privileges), success from pre-grasp starts, mean episode return,
+curriculum progress (stage + alpha/alpha_start, Delta_R), gate-open fraction; dotted lines
+where the curriculum changed. Noisy per-iteration series are smoothed over 20 iterations.
 """
 
 import csv
@@ -23,11 +25,13 @@ def read(path: str) -> dict[str, list[float]]:
 def main(out: str, runs: list[str]) -> None:
     panels = [
         ("eval_success_rate", "success, no privileges"),
-        ("success_rate", "success (training, with privileges)"),
+        ("success_rate", "success (training)"),
+        ("helped_success_rate", "success, pre-grasp starts"),
         ("mean_reward", "mean episode return"),
+        ("progress", "stage + alpha/0.85; Delta_R"),
         ("gate_open_fraction", "gate open"),
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 10), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 13), sharex=True)
     for spec in runs:
         label, path = spec.split("=", 1)
         m = read(path)
@@ -40,9 +44,20 @@ def main(out: str, runs: list[str]) -> None:
             if (m["stage"][i], m["delta_r"][i], m["alpha"][i])
             != (m["stage"][i - 1], m["delta_r"][i - 1], m["alpha"][i - 1])
         ]
+        m["progress"] = [s + a / 0.85 for s, a in zip(m["stage"], m["alpha"], strict=True)]
         for ax, (key, title) in zip(axes, panels, strict=True):
+            if key not in m:  # older metrics files
+                continue
             pts = [(x, y) for x, y in zip(steps, m[key], strict=True) if y == y]  # drop NaN
-            (line,) = ax.plot([p[0] for p in pts], [p[1] for p in pts], label=label)
+            ys = [p[1] for p in pts]
+            if key in ("success_rate", "helped_success_rate", "mean_reward"):
+                ys = [
+                    sum(ys[max(0, i - 19) : i + 1]) / len(ys[max(0, i - 19) : i + 1])
+                    for i in range(len(ys))
+                ]
+            (line,) = ax.plot([p[0] for p in pts], ys, label=label)
+            if key == "progress":
+                ax.plot(steps, m["delta_r"], color=line.get_color(), linestyle="--", linewidth=0.8)
             for x in switches:
                 ax.axvline(x, color=line.get_color(), linestyle=":", linewidth=0.8)
             ax.set_ylabel(title, fontsize=8)

@@ -18,7 +18,7 @@ def test_smoke_every_task_and_mode(task, mode):
     venv = PrivilegedVecEnv(BoxEnv(cfg, 4, seed=1, nthread=1), Curriculum(mode, cfg.privileges))
     venv.env.reset(np.arange(4))  # resets pick up the curriculum's privileges
     obs, rew, done, extras = venv.step(__import__("torch").zeros(4, 9))
-    assert obs["policy"].shape == (4, 57) and obs["critic"].shape == (4, 65)
+    assert obs["policy"].shape == (4, 60) and obs["critic"].shape == (4, 68)
     assert rew.shape == (4,) and done.shape == (4,) and extras["time_outs"].shape == (4,)
     assert bool(obs["policy"].isfinite().all()) and bool(rew.isfinite().all())
     assert (venv.env.stage == venv.curriculum.state.stage).all()

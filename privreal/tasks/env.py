@@ -29,6 +29,7 @@ OBS_LAYOUT = (  # name, size: the policy observation, in order
     ("obj_angvel", 3),
     ("goal", 3),
     ("obj_minus_tcp", 3),
+    ("goal_minus_obj", 3),
     ("last_action", 9),
 )
 CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1), ("stage", 3))
@@ -420,7 +421,7 @@ class BoxEnv:
         )
 
     def observe(self, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Policy (n, 57) and critic (n, 65) observations of `ids` (default all), fresh."""
+        """Policy (n, 60) and critic (n, 68) observations of `ids` (default all), fresh."""
         i = slice(None) if ids is None else ids
         q, v = self._qpos[i], self._qvel[i]
         od = self._obj_dadr
@@ -440,6 +441,7 @@ class BoxEnv:
             v[:, od + 3 : od + 6],
             self.goal[i],
             obj - tcp,
+            self.goal[i] - obj,
             self.prev_action[i],
         ]
         obs = np.concatenate(parts, axis=1)

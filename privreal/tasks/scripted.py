@@ -59,7 +59,7 @@ def toward(
 
 
 def pick_and_lift(obs: np.ndarray) -> np.ndarray:
-    """(N, 57) observation -> (N, 9) action: above the cube, descend, close, lift to the goal."""
+    """(N, 60) observation -> (N, 9) action: above the cube, descend, close, lift to the goal."""
     tcp, obj, goal = obs[:, S["tcp_pos"]], obs[:, S["obj_pos"]], obs[:, S["goal"]]
     fingers = obs[:, S["finger_q"]].mean(axis=1)
     centred = np.linalg.norm((tcp - obj)[:, :2], axis=1) < 0.01

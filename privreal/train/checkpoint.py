@@ -91,7 +91,7 @@ def ppo_config_of(ckpt: dict) -> PPOConfig:
 
 
 def policy_from_checkpoint(ckpt: dict):
-    """Deterministic policy (mean action, unclipped): obs (N, 57) np -> action (N, 9) np."""
+    """Deterministic policy (mean action, unclipped): obs (N, 60) np -> action (N, 9) np."""
     ppo = ppo_config_of(ckpt)
     dim = sum(size for _, size in OBS_LAYOUT)
     dummy = TensorDict({"policy": torch.zeros(1, dim)}, batch_size=[1])
@@ -109,7 +109,7 @@ def policy_from_checkpoint(ckpt: dict):
 
 
 def policy_fn(actor: MLPModel):
-    """Wrap an rsl-rl actor: obs (N, 57) np -> deterministic action (N, 9) np."""
+    """Wrap an rsl-rl actor: obs (N, 60) np -> deterministic action (N, 9) np."""
 
     def act(obs: np.ndarray) -> np.ndarray:
         with torch.inference_mode():
