@@ -10,7 +10,7 @@ class PPOConfig:
     learning_rate: float = 1e-3
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
-    entropy_coef: float = 0.006
+    entropy_coef: float = 0.001  # 0.006 doubled every action std (0.5 -> 1.0) in 6M steps
     gamma: float = 0.99  # 4 s horizon at 25 Hz: push, grasp and lift take 3-6 s
     lam: float = 0.95
     init_std: float = 0.5  # absolute pose targets: std 1 clips a third of samples to the box faces
