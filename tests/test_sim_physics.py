@@ -202,9 +202,9 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
         if closed:  # fingers on the box's +y end
             assert np.linalg.norm(offset) < 5e-3
             assert np.allclose(env.finger_q()[0], env.half_size[0, 2], atol=1e-6)
-        else:  # open, backed off along +y by 3-8 cm and raised by 0-10 cm
+        else:  # open, backed off along +y by 3-8 cm and raised by 0-20 cm
             assert abs(offset[0]) < 5e-3 and 0.025 < offset[1] < 0.085
-            assert -0.005 < offset[2] < 0.105 and env.finger_target[0] == 0.04
+            assert -0.005 < offset[2] < 0.205 and env.finger_target[0] == 0.04
         seen.add((place, "grasp" if closed else "approach"))
         table_force = []
 

@@ -115,7 +115,7 @@ class PrivilegeConfig:
     pregrasp_overhang_m: float = 0.04
     pregrasp_through_min_delta_r_m: float = 0.1
     pregrasp_approach_back_m: tuple[float, float] = (0.03, 0.08)
-    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.1)
+    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.2)  # up to the start height
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

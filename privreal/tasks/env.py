@@ -38,7 +38,7 @@ CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1),
 TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
-PREGRASP_APPROACH_POSES = 16  # approach starts per place, solved once by IK
+PREGRASP_APPROACH_POSES = 32  # approach starts per place, solved once by IK
 
 
 @dataclasses.dataclass
