@@ -145,11 +145,17 @@ class RandomizationConfig:
 
 @dataclasses.dataclass(frozen=True)
 class GoalConfig:
-    """Goal position of the object's centre, sampled per episode, world frame, m."""
+    """Goal position of the object's centre, sampled per episode, world frame, m.
 
-    x_m: tuple[float, float] = (0.4, 0.6)
-    y_m: tuple[float, float] = (-0.1, 0.1)
-    z_m: tuple[float, float] = (0.2, 0.3)
+    The default is one lift point, 22 cm above the box's rest height at the table centre:
+    the skill is push, grasp, lift. IsaacLab's goal box (x 0.4-0.6, y +-0.1, z 0.2-0.3)
+    adds goal-conditioned carrying, which on this budget held success from grasp starts at
+    0.05 with the box lifted but a median 16 cm off its goal (docs/RESULTS.md).
+    """
+
+    x_m: tuple[float, float] = (0.5, 0.5)
+    y_m: tuple[float, float] = (0.0, 0.0)
+    z_m: tuple[float, float] = (0.25, 0.25)
 
 
 @dataclasses.dataclass(frozen=True)
