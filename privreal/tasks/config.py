@@ -29,10 +29,11 @@ class ControlConfig:
       [0:3] TCP translation this control step: a * pos_step_m, world frame, m; the target
             is kept inside the workspace box [workspace_low_m, workspace_high_m];
       [3:6] TCP rotation this control step: rotation vector a * rot_step_rad, world frame;
-      [6]   gripper: per-finger opening target 0.02 * (a + 1) m, rate-limited;
+      [6]   gripper: per-finger opening target change, a * finger_speed_mps * dt m
+            (opening kept in [0, 0.04] m);
       [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
 
-    Increments make a = 0 "hold the current pose", so any start state (e.g. a pre-grasp
+    Increments make a = 0 "hold the current pose and opening", so any start state (e.g. a pre-grasp
     start with the hand turned 90 deg) is stable under a neutral policy; absolute pose
     targets pulled every such start back to their zero (docs/RESULTS.md). The increment is
     the joint servo's target offset from the current pose; the arm's PD servo covers about

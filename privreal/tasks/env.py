@@ -483,9 +483,8 @@ class BoxEnv:
         cfg = self.cfg
         action = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         self._ctrl[:, :7] = self._ik_targets(action)
-        desired = 0.02 * (action[:, 6] + 1.0)
-        max_move = cfg.control.finger_speed_mps * self.dt
-        self.finger_target += np.clip(desired - self.finger_target, -max_move, max_move)
+        max_move = cfg.control.finger_speed_mps * self.dt  # per finger, m per control step
+        self.finger_target = np.clip(self.finger_target + action[:, 6] * max_move, 0.0, 0.04)
         self._ctrl[:, 7] = self.finger_target
 
         p_obj, p_tcp = self.object_pos().copy(), self.tcp_pos().copy()
