@@ -233,22 +233,22 @@ class BoxEnv:
         )
         starts = {}
         for place, y in box_y.items():
-            grasp = np.array([cx, y + half_y - 0.025, TABLE_TOP_Z + half_z])
+            box = np.array([cx, y, TABLE_TOP_Z + half_z])
+            grasp = box + [0.0, half_y - 0.025, 0.0]
             for phase, tcps in (("grasp", grasp[None]), ("approach", grasp + offsets)):
                 solved = [
                     _side_grasp_q(self.model, self._tcp_site, t, cfg.control.ik_damping)
                     for t in tcps
                 ]
-                box = np.array([cx, y, TABLE_TOP_Z + half_z])
                 q = np.array(  # drop unreachable poses and open hands touching the box
                     [
-                        s
-                        for s in solved
-                        if s is not None
-                        and (phase == "grasp" or not _touches_object(self.model, s, box))
+                        arm_q
+                        for arm_q in solved
+                        if arm_q is not None
+                        and (phase == "grasp" or not _touches_object(self.model, arm_q, box))
                     ]
                 )
-                starts[place, phase] = (q, np.array([cx, y]))
+                starts[place, phase] = (q, box[:2])
         return starts
 
     def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
