@@ -577,6 +577,14 @@ class BoxEnv:
         return at_goal & held & arm_ok & fingers_ok & lifted
 
 
+def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """0.5 * sum_i cur_i x tgt_i over the columns: the world-frame rotation vector (N, 3) rad
+    from `current` (N, 3, 3) to `target` (N, 3, 3) or (3, 3) for small errors, pointing the
+    right way (and shorter) for large ones."""
+    target = np.broadcast_to(target, current.shape)  # cross() would take a (3, 3)'s rows
+    return 0.5 * np.cross(current, target, axis=1).sum(axis=2)
+
+
 def _touches_object(model: mujoco.MjModel, arm_q: np.ndarray, box_pos: np.ndarray) -> bool:
     """Whether the robot at arm joints (7,) rad, fingers open, touches the box at (3,) m."""
     data = mujoco.MjData(model)
@@ -604,7 +612,7 @@ def _side_grasp_q(
         rot = data.site_xmat[tcp_site].reshape(3, 3)
         err = np.r_[
             target_pos - data.site_xpos[tcp_site],
-            0.5 * np.cross(rot, SIDE_GRASP_ROT, axis=0).sum(axis=1),
+            rotation_error(rot[None], SIDE_GRASP_ROT)[0],
         ]
         mujoco.mj_jacSite(model, data, jacp, jacr, tcp_site)
         jac = np.vstack([jacp, jacr])[:, :7]

@@ -11,7 +11,7 @@ import numpy as np
 
 from privreal.sim.scene import SceneConfig
 from privreal.tasks.config import ControlConfig, TaskConfig, task_config
-from privreal.tasks.env import OBS_LAYOUT, TOP_DOWN_ROT
+from privreal.tasks.env import OBS_LAYOUT, TOP_DOWN_ROT, rotation_error
 
 
 def _slices() -> dict[str, slice]:
@@ -52,8 +52,7 @@ def toward(
     if target_rot is not None:
         r6 = obs[:, S["tcp_rot6"]].reshape(-1, 3, 2)
         current = np.concatenate([r6, np.cross(r6[:, :, 0], r6[:, :, 1])[:, :, None]], axis=2)
-        # 0.5 * sum_i cur_i x tgt_i (columns): the rotation vector for small errors.
-        dw = 0.5 * np.cross(current, np.broadcast_to(target_rot, current.shape), axis=1).sum(2)
+        dw = rotation_error(current, target_rot)
         action[:, 3:6] = np.clip(dw / control.rot_step_rad, -1.0, 1.0)
     return action
 
