@@ -28,7 +28,7 @@ def test_terms_by_hand():
         action=action,
         prev_action=prev,
         dq_arm=dq,
-        success=np.array([False, True]),
+        first_success=np.array([False, True]),
     )
     # reach: 1 - tanh(0.1 / 0.1) = 1 - 0.761594 = 0.238406; at the box: 1.
     assert terms["reach"] == pytest.approx([0.238406 * dt, 1.0 * dt], rel=1e-5)

@@ -184,28 +184,34 @@ def _helped_env(stage: int, delta_r: float, seed: int = 0):
     return venv
 
 
+def _into_grasp(env: BoxEnv, step=None) -> bool:
+    """Script from a pre-grasp start: back off along +y, go down to the grasp height, move in
+    to the grasp point, close, lift to the goal; True once a success is seen."""
+    tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
+    at = tuple(box + [0, env.half_size[0, 1] - 0.025, 0])  # 2.5 cm deep, mid-height
+    back, low = (at[0], at[1] + 0.05, tcp[2]), (at[0], at[1] + 0.05, at[2])
+    up = (at[0], at[1], 0.2)
+    moves = [(back, 1, 15), (low, 1, 25), (at, 1, 20), (at, -1, 15), (up, -1, 30)]
+    return _drive(env, [*moves, (tuple(env.goal[0]), -1, 60)], step)
+
+
 @pytest.mark.parametrize(
     ("stage", "delta_r", "places"),
     [(1, 0.3, {"through", "edge"}), (1, 0.1, {"through", "edge"}), (3, 0.0, {"edge"})],
 )
 def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delta_r, places):
-    seen, lifts = set(), []
+    seen, successes = set(), []
     for seed in range(12):
         venv = _helped_env(stage, delta_r, seed)
         env = venv.env
         assert env.helped[0]
         tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
-        place = "edge" if box[1] > 0.2 else "through"
-        grasp_point = box + [0, env.half_size[0, 1] - 0.025, 0]  # 2.5 cm deep, mid-height
-        closed = env.finger_target[0] == 0.0
-        offset = tcp - grasp_point
-        if closed:  # fingers on the box's +y end
-            assert np.linalg.norm(offset) < 5e-3
-            assert np.allclose(env.finger_q()[0], env.half_size[0, 2], atol=1e-6)
-        else:  # open, backed off along +y by 3-8 cm and raised by 0-20 cm
-            assert abs(offset[0]) < 5e-3 and 0.025 < offset[1] < 0.085
-            assert -0.005 < offset[2] < 0.205 and env.finger_target[0] == 0.04
-        seen.add((place, "grasp" if closed else "approach"))
+        seen.add("edge" if box[1] > 0.2 else "through")
+        offset = tcp - (box + [0, env.half_size[0, 1] - 0.025, 0])
+        # Open, at most 8 cm back along +y and 20 cm up from the grasp point.
+        assert abs(offset[0]) < 5e-3 and -0.005 < offset[1] < 0.085
+        assert -0.005 < offset[2] < 0.205 and env.finger_target[0] == 0.04
+        assert np.allclose(env.finger_q()[0], 0.04, atol=1e-6)
         table_force = []
 
         def step(action, venv=venv, table_force=table_force):
@@ -213,34 +219,27 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
             table_force.append(result.robot_table_force[0])
             return result
 
-        at = tuple(grasp_point)
-        up = (grasp_point[0], grasp_point[1], 0.2)
-        back, low = (at[0], at[1] + 0.05, tcp[2]), (at[0], at[1] + 0.05, at[2])
-        moves = [] if closed else [(back, 1, 15), (low, 1, 25), (at, 1, 20)]
-        _drive(env, [*moves, (at, -1, 15), (up, -1, 30)], step)
+        successes.append(_into_grasp(env, step))
         assert max(table_force[:5]) < 1.0, "the start pose touches no table"
-        held = (env.pad_contacts()[0] > 0).all()
-        lifts.append(bool(held and env.lowest_corner_z()[0] > 0.1))
-    assert seen == {(p, phase) for p in places for phase in ("grasp", "approach")}
-    # A fixed script (move in, close, lift 17 cm) from each start: most end held and lifted.
-    assert np.mean(lifts) >= 0.75, lifts
+    assert seen == places
+    # A fixed script (move in, close, lift to the goal) from each start: most succeed.
+    assert np.mean(successes) >= 0.75, successes
 
 
 def test_pregrasp_episodes_never_reach_the_curriculum():
+    import types
+
     import torch
 
-    venv = _helped_env(1, 0.3, seed=1)  # a grasp start: fingers closed on the box
-    assert venv.env.finger_target[0] == 0.0
-    tcp = venv.env.tcp_pos()[0]
-    obs, _ = venv.env.observe()
-    for t in range(120):
-        target = tcp if t < 10 else (tcp[0], tcp[1], 0.2) if t < 40 else venv.env.goal[0]
-        action = np.zeros((1, 9))
-        action[:, :6] = toward(obs, np.asarray(target)[None], SIDE_GRASP_ROT)
-        action[0, 6] = -1
+    venv = _helped_env(1, 0.3, seed=1)
+
+    def step(action):
         td, _, done, _ = venv.step(torch.tensor(action, dtype=torch.float32))
-        obs = td["policy"].numpy()
-        if venv.stats["helped_successes"] or done[0]:
-            break
-    assert venv.stats["helped_episodes"] == 1 and venv.stats["episodes"] == 0
+        return types.SimpleNamespace(success=venv.env.succeeded.copy(), obs=td["policy"].numpy())
+
+    assert _into_grasp(venv.env, step), "the scripted grasp succeeds"
+    while not venv.stats["helped_episodes"]:  # a success does not end the episode
+        step(np.zeros((1, 9)))
+    assert venv.stats["helped_episodes"] == 1 and venv.stats["helped_successes"] == 1
+    assert venv.stats["episodes"] == 0
     assert venv.curriculum.success_rate is None, "helped episodes never reach the curriculum"

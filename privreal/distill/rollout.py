@@ -14,7 +14,8 @@ TABLE_CONTACT_N = 0.5  # robot <-> table force that counts as touching, N
 
 @dataclasses.dataclass
 class Rollout:
-    """One recorded episode.
+    """One recorded episode; it ends at its first success (the object held at the goal), when
+    the object falls, or at the time limit.
 
     q: arm joints at every physics step (T, 7) rad, row 0 the initial state; fingers: (T, 2) m;
     finger_target: per-finger opening commanded at each control step (C,) m; dt_s: physics
@@ -88,7 +89,7 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
             tcps[i].append(env.step_tcp_pos[i])
             table_force[i].append(r.robot_table_force[i])
             grasped[i].append(bool((r.pad_contacts[i] > 0).all()))
-        done = (r.terminated | r.truncated) & active
+        done = (r.terminated | r.truncated | r.success) & active  # ends at the goal
         success[done] = r.success[done]
         final_obj[done] = env.step_object_pos[done]
         active &= ~done

@@ -68,7 +68,7 @@ class RewardConfig:
     goal_fine_std_m: float = 0.05
     action_rate: float = -1e-4
     joint_vel: float = -1e-4
-    success_bonus: float = 10.0  # once, at success (not multiplied by dt)
+    success_bonus: float = 10.0  # once, at an episode's first success (not multiplied by dt)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,20 +103,21 @@ class PrivilegeConfig:
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
-    # this fraction of a training env's resets starts with the hand turned 90 deg for a side
-    # grasp of the box's +y end (fingers closing vertically; box at yaw 0, x at the pose
-    # centre). Places: "edge" (box overhanging the +y table edge by pregrasp_overhang_m, hand
-    # beyond the edge: valid in every stage; push-grasp only) and "through" (box at the pose
-    # centre, the lower finger below the table top: only while the virtual table is
-    # >= pregrasp_through_min_delta_r_m below it). Phases: "grasp" (fingers closed on the
-    # box) and "approach" (open hand backed off along +y by U(back) and raised by U(up) m).
-    # Such episodes train the policy but never count for the curriculum, and evaluation
-    # (`play`, `distill`) never uses them.
+    # this fraction of a training env's resets starts with the open hand turned 90 deg for a
+    # side grasp of the box's +y end (fingers closing vertically; box at yaw 0, x at the pose
+    # centre), backed off along +y by U(back) and raised by U(up) m from the grasp point
+    # (2.5 cm deep, mid-height). Places: "edge" (box overhanging the +y table edge by
+    # pregrasp_overhang_m, hand beyond the edge: valid in every stage; push-grasp only) and
+    # "through" (box at the pose centre, the lower finger below the table top: only while the
+    # virtual table is >= pregrasp_through_min_delta_r_m below it). The hand always starts
+    # open: starts with the fingers already closed on the box taught the policy to close
+    # from every state (docs/RESULTS.md). Such episodes train the policy but never count for
+    # the curriculum, and evaluation (`play`, `distill`) never uses them.
     pregrasp_start_fraction: float = 0.0
     pregrasp_overhang_m: float = 0.04
     pregrasp_through_min_delta_r_m: float = 0.1
-    pregrasp_approach_back_m: tuple[float, float] = (0.03, 0.08)
-    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.2)  # up to the start height
+    pregrasp_back_m: tuple[float, float] = (0.0, 0.08)
+    pregrasp_up_m: tuple[float, float] = (0.0, 0.2)  # up to the start height
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

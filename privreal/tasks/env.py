@@ -38,7 +38,7 @@ CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1),
 TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
-PREGRASP_APPROACH_POSES = 32  # approach starts per place, solved once by IK
+PREGRASP_POSES = 64  # pre-grasp starts per place, solved once by IK
 
 
 @dataclasses.dataclass
@@ -48,9 +48,10 @@ class StepResult:
     obs: np.ndarray  # (N, policy dim)
     critic_obs: np.ndarray  # (N, critic dim)
     reward: np.ndarray  # (N,)
-    terminated: np.ndarray  # (N,) bool: success or object fell
+    terminated: np.ndarray  # (N,) bool: object fell or the simulation diverged
     truncated: np.ndarray  # (N,) bool: time limit
     success: np.ndarray  # (N,) bool, physically valid success this step
+    episode_success: np.ndarray  # (N,) bool, a success seen this episode (up to this step)
     terms: dict[str, np.ndarray]  # weighted reward terms, (N,) each
     gate: np.ndarray  # (N,) bool, virtual force gate open and active
     robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
@@ -152,6 +153,7 @@ class BoxEnv:
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
+        self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         self._pregrasp = (
             self._pregrasp_starts()
             if help_starts and cfg.privileges.pregrasp_start_fraction > 0
@@ -199,6 +201,7 @@ class BoxEnv:
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
         self.helped[ids] = False
+        self.succeeded[ids] = False
         if self._pregrasp:
             self._start_helped(ids, delta_r)
         self._ctrl[ids, :7] = self._qpos[ids][:, self._arm_qadr]
@@ -208,13 +211,13 @@ class BoxEnv:
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
 
-    def _pregrasp_starts(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
-        """Start groups (place, phase) -> (arm joints (n, 7) rad, box centre (x, y) m).
+    def _pregrasp_starts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Start places -> (arm joints (n, 7) rad, box centre (x, y) m).
 
-        place: "through" (box at the pose centre) or "edge" (box overhanging the +y edge);
-        phase: "grasp" (hand around the box's +y end, 2.5 cm deep) or "approach" (hand turned
-        the same way, open, backed off along +y and raised: PREGRASP_APPROACH_POSES draws, the
-        unreachable ones dropped)."""
+        place: "through" (box at the pose centre) or "edge" (box overhanging the +y edge).
+        The open hand is turned for a side grasp of the box's +y end, backed off and raised
+        from the grasp point: PREGRASP_POSES draws per place, the unreachable ones and the
+        ones touching the box dropped."""
         cfg, pc = self.cfg, self.cfg.privileges
         cx, cy, _ = cfg.randomization.object_pose_center
         half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
@@ -225,9 +228,9 @@ class BoxEnv:
         rng = np.random.default_rng(0)  # the same bank for every seed
         offsets = np.stack(
             [
-                np.zeros(PREGRASP_APPROACH_POSES),
-                rng.uniform(*pc.pregrasp_approach_back_m, size=PREGRASP_APPROACH_POSES),
-                rng.uniform(*pc.pregrasp_approach_up_m, size=PREGRASP_APPROACH_POSES),
+                np.zeros(PREGRASP_POSES),
+                rng.uniform(*pc.pregrasp_back_m, size=PREGRASP_POSES),
+                rng.uniform(*pc.pregrasp_up_m, size=PREGRASP_POSES),
             ],
             axis=1,
         )
@@ -235,48 +238,40 @@ class BoxEnv:
         for place, y in box_y.items():
             box = np.array([cx, y, TABLE_TOP_Z + half_z])
             grasp = box + [0.0, half_y - 0.025, 0.0]
-            for phase, tcps in (("grasp", grasp[None]), ("approach", grasp + offsets)):
-                solved = [
-                    _side_grasp_q(self.model, self._tcp_site, t, cfg.control.ik_damping)
-                    for t in tcps
+            solved = [
+                _side_grasp_q(self.model, self._tcp_site, t, cfg.control.ik_damping)
+                for t in grasp + offsets
+            ]
+            q = np.array(
+                [
+                    arm_q
+                    for arm_q in solved
+                    if arm_q is not None and not _touches_object(self.model, arm_q, box)
                 ]
-                q = np.array(  # drop unreachable poses and open hands touching the box
-                    [
-                        arm_q
-                        for arm_q in solved
-                        if arm_q is not None
-                        and (phase == "grasp" or not _touches_object(self.model, arm_q, box))
-                    ]
-                )
-                starts[place, phase] = (q, box[:2])
+            )
+            starts[place] = (q, box[:2])
         return starts
 
     def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
-        """Put a `pregrasp_start_fraction` of `ids` into a start group valid at delta_r
-        (uniform over groups, then over a group's poses). Grasp starts have the fingers
-        touching the box and commanded closed; approach starts have them open."""
+        """Put a `pregrasp_start_fraction` of `ids` into a start place valid at delta_r
+        (uniform over places, then over a place's poses), fingers open."""
         pc = self.cfg.privileges
-        groups = [
-            g
-            for g in self._pregrasp
-            if g[0] != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
+        places = [
+            p
+            for p in self._pregrasp
+            if p != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
         ]
         chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
-        if not groups or not len(chosen):
+        if not places or not len(chosen):
             return
-        pick = self.rng.integers(len(groups), size=len(chosen))
-        for j, group in enumerate(groups):
+        pick = self.rng.integers(len(places), size=len(chosen))
+        for j, place in enumerate(places):
             sel = chosen[pick == j]
-            poses, xy = self._pregrasp[group]
+            poses, xy = self._pregrasp[place]
             n = len(sel)
-            q_arm = poses[self.rng.integers(len(poses), size=n)]
-            self._set_poses(sel, q_arm, np.tile(xy, (n, 1)), np.zeros(n))
-            if group[1] == "grasp":
-                touch = self.half_size[sel, 2]  # per finger: half the box height
-                q = self._qpos[sel]
-                q[:, self._finger_qadr] = touch[:, None]
-                self._qpos[sel] = q
-                self.finger_target[sel] = 0.0  # as after a "close" command: squeezing
+            self._set_poses(
+                sel, poses[self.rng.integers(len(poses), size=n)], np.tile(xy, (n, 1)), np.zeros(n)
+            )
             self.helped[sel] = True
 
     def _randomize(self, ids: np.ndarray) -> None:
@@ -511,6 +506,8 @@ class BoxEnv:
         self.step_count += 1
 
         success = self._success()
+        first_success = success & ~self.succeeded  # the bonus is paid once per episode
+        self.succeeded |= success
         pads = self.pad_contacts().copy()
         p_obj, p_tcp = self.object_pos(), self.tcp_pos()
         terms = rewards.weighted_terms(
@@ -524,13 +521,13 @@ class BoxEnv:
             action=action,
             prev_action=self.prev_action,
             dq_arm=self._qvel[:, self._arm_dadr],
-            success=success,
+            first_success=first_success,
         )
         reward = sum(terms.values())
         self.prev_action = action
         fell = p_obj[:, 2] < FALL_Z
         diverged = ~np.isfinite(self._qpos).all(axis=1)
-        terminated = success | fell | diverged
+        terminated = fell | diverged  # not success: the policy is paid to hold the box
         truncated = (self.step_count >= self.max_steps) & ~terminated
         force = self._sensor[
             :, self._sensor_adr["robot_table"] + 1 : self._sensor_adr["robot_table"] + 4
@@ -538,6 +535,7 @@ class BoxEnv:
         table_force = np.linalg.norm(force, axis=1)
         finished_versions = self.version.copy()
         finished_helped = self.helped.copy()
+        episode_success = self.succeeded.copy()
         if self.record:
             self.step_tcp_pos = self.tcp_pos().copy()
             self.step_object_pos = self.object_pos().copy()
@@ -554,6 +552,7 @@ class BoxEnv:
             terminated,
             truncated,
             success,
+            episode_success,
             terms,
             self.gate.copy(),
             table_force,

@@ -49,7 +49,7 @@ def weighted_terms(
     action: np.ndarray,
     prev_action: np.ndarray,
     dq_arm: np.ndarray,
-    success: np.ndarray,
+    first_success: np.ndarray,
 ) -> dict[str, np.ndarray]:
     """Every weighted term by name, (N,) each; the reward is their sum."""
     is_lifted = lifted(lowest_corner_z, table_z, cfg.lift_height_m)
@@ -64,5 +64,5 @@ def weighted_terms(
         * goal_tracking(p_obj, goal, is_lifted, cfg.goal_fine_std_m),
         "action_rate": cfg.action_rate * dt * action_rate(action, prev_action),
         "joint_vel": cfg.joint_vel * dt * joint_velocity(dq_arm),
-        "success": cfg.success_bonus * success.astype(float),
+        "success": cfg.success_bonus * first_success.astype(float),
     }

@@ -19,7 +19,8 @@ def evaluate(
     max_envs: int = 128,
     frames: Callable[[BoxEnv], None] | None = None,
 ) -> dict:
-    """Run `episodes` episodes (each env one at a time, in rounds); no privileges.
+    """Run `episodes` episodes (each env one at a time, in rounds); no privileges. An
+    episode runs to its time limit and counts as a success if a success was seen in it.
 
     Returns episodes, success_rate, mean_return, mean_episode_steps. `frames`, if given, is
     called after every control step (for video of environment 0).
@@ -41,7 +42,7 @@ def evaluate(
             ret[active] += r.reward[active]
             length[active] += 1
             done = (r.terminated | r.truncated) & active
-            succ[done] = r.success[done]
+            succ[done] = r.episode_success[done]
             active &= ~done
             obs = r.obs
         take = min(num_envs, episodes - len(successes))

@@ -71,13 +71,13 @@ class PrivilegedVecEnv(VecEnv):
             helped = idx[r.finished_helped[idx]]
             counted = idx[~r.finished_helped[idx]]  # pre-grasp starts never count
             st["episodes"] += len(counted)
-            st["successes"] += int(r.success[counted].sum())
+            st["successes"] += int(r.episode_success[counted].sum())
             st["returns"].extend(self._returns[counted].tolist())
             st["helped_episodes"] += len(helped)
-            st["helped_successes"] += int(r.success[helped].sum())
+            st["helped_successes"] += int(r.episode_success[helped].sum())
             self._returns[idx] = 0.0
             self.curriculum.record(
-                r.success[counted].tolist(), r.finished_versions[counted].tolist()
+                r.episode_success[counted].tolist(), r.finished_versions[counted].tolist()
             )
         self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
         self._obs = self._tensordict(r.obs, r.critic_obs)
