@@ -4,7 +4,10 @@ World frame = robot base frame (panda_link0 at the origin), z up, metres. The re
 top is at z = 0 (`TABLE_TOP_Z`) in front of the robot. Collision filtering (contype /
 conaffinity bits) implements constraint relaxation without recompiling:
 
-    robot  <-> object          always
+    hand   <-> object          always (the hand and its fingers)
+    arm    <-> object          never (links 0-7: the box is handled with the hand; with the
+                               relaxed table the forearm came up through the table and
+                               carried the box, a lift no real robot can copy)
     robot  <-> virtual table   always (a mocap box whose top sits Delta_R below the table
                                top; Delta_R = 0 makes it the real table for the robot)
     robot  <-> walls           always (pivot-grasp only; walls stand above the table top)
@@ -26,7 +29,8 @@ ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 
 # Collision bits.
-_ROBOT, _OBJECT, _TABLE, _VIRTUAL = 1, 2, 4, 8
+_HAND, _OBJECT, _TABLE, _VIRTUAL, _ARM = 1, 2, 4, 8, 16
+HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,7 +101,8 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
                 pos=[0.0, side * 0.0175, 0.02],
             )
         for g in body.geoms:
-            g.contype, g.conaffinity = _ROBOT, _VIRTUAL
+            g.contype = _HAND if body.name in HAND_BODIES else _ARM
+            g.conaffinity = _VIRTUAL
             g.solref = [0.005, 1.0]
 
     for name in ARM_JOINTS:
@@ -179,7 +184,7 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         friction=[cfg.friction, 0.02, 0.002],
         condim=4,
         contype=_OBJECT,
-        conaffinity=_ROBOT | _TABLE,
+        conaffinity=_HAND | _TABLE,
         rgba=[0.8, 0.3, 0.2, 1],
     )
     obj.add_site(name="object", size=[0.005, 0.005, 0.005])
