@@ -154,3 +154,30 @@ def test_fr3_target_is_retimed_checked_and_a_libfranka_fixed_point(tmp_path):
     export_franka_csv(traj, limits, tmp_path / "replay", lib.provenance)
     for seg in traj.arm_segments:
         assert np.max(np.abs(limit_with(seg.q, limits) - seg.q)) <= 1e-9
+
+
+def test_filter_drops_rollouts_whose_arm_passed_into_the_box():
+    import dataclasses
+
+    from privreal.distill.filter import FilterConfig, filter_rollouts
+    from privreal.distill.rollout import Rollout
+
+    ok = Rollout(
+        index=0,
+        success=True,
+        q=np.zeros((9, 7)),
+        fingers=np.zeros((9, 2)),
+        finger_target=np.zeros(1),
+        tcp=np.array([[0.5, 0.0, 0.2]]),
+        goal=np.zeros(3),
+        dt_s=0.005,
+        substeps=8,
+        randomization={},
+        max_table_force_n=0.0,
+        min_arm_object_distance_m=0.0,  # touching is allowed
+        final_object_pos=np.zeros(3),
+        contact_events=[],
+    )
+    inside = dataclasses.replace(ok, index=1, min_arm_object_distance_m=-0.001)
+    kept, dropped = filter_rollouts([ok, inside], FilterConfig())
+    assert [r.index for r in kept] == [0] and dropped == {"arm_through_object": 1}

@@ -144,25 +144,51 @@ def _drive(env: BoxEnv, waypoints, step=None) -> bool:
 
 
 def _side_grasp(stage: int, delta_r: float) -> bool:
+    return _side_grasp_with(make_env(stage=stage, delta_r=delta_r))
+
+
+def _side_grasp_with(env: BoxEnv, step=None) -> bool:
     """Scripted side grasp of the wide box: hand turned so the fingers close vertically,
     the lower finger passing below the box (through the table top), then lift to the goal."""
-    env = make_env(stage=stage, delta_r=delta_r)
     goal = tuple(env.goal[0])
     return _drive(
         env,
         (
             ((0.5, 0.16, 0.03), 1, 45),
+            ((0.5, 0.1, 0.03), 1, 20),  # in two moves: the TCP rose 2.6 cm in one
             ((0.5, 0.035, 0.03), 1, 30),
             ((0.5, 0.035, 0.03), -1, 20),
             ((0.5, 0.035, 0.2), -1, 40),
             (goal, -1, 60),
         ),
+        step,
     )
 
 
 def test_relaxed_table_admits_the_side_grasp_that_the_real_table_blocks():
     assert _side_grasp(stage=1, delta_r=0.3), "stage 1: the lower finger passes the table top"
     assert not _side_grasp(stage=3, delta_r=0.0), "stage 3: the table blocks the lower finger"
+
+
+def test_a_success_pays_its_bonus_once_and_the_episode_runs_on():
+    env = make_env(stage=1, delta_r=0.3)
+    bonus, ended, success = [], [], []
+
+    def step(action):
+        result = env.step(action)
+        bonus.append(result.terms["success"][0])
+        ended.append(result.terminated[0] or result.truncated[0])
+        success.append(result.episode_success[0])
+        return result
+
+    assert _side_grasp_with(env, step)
+    hold = np.zeros((1, 9))
+    hold[0, 6] = -1  # keep the fingers closed, the hand where it is
+    for _ in range(20):
+        step(hold)
+    assert sum(bonus) == pytest.approx(10.0) and bonus[-21] == pytest.approx(10.0)
+    assert not any(ended), "a success does not end the episode"
+    assert all(success[-21:]), "the episode stays a success"
 
 
 def _helped_env(stage: int, delta_r: float, seed: int = 0):
@@ -243,3 +269,46 @@ def test_pregrasp_episodes_never_reach_the_curriculum():
     assert venv.stats["helped_episodes"] == 1 and venv.stats["helped_successes"] == 1
     assert venv.stats["episodes"] == 0
     assert venv.curriculum.success_rate is None, "helped episodes never reach the curriculum"
+
+
+def test_arm_passes_through_the_box_and_a_recording_sees_it():
+    """The arm links do not collide with the box; the recording env's distance sensors
+    measure how far into the box they went (the hand still collides)."""
+    cfg = task_config("push-grasp", randomization="none")
+    env = BoxEnv(cfg, 2, seed=0, nthread=1, record=True)
+    env.reset(np.arange(2))
+    env.step(np.zeros((2, 9)))
+    assert env.step_arm_object_distance == pytest.approx([0.05, 0.05]), "cut off at 5 cm"
+    import mujoco
+
+    data = mujoco.MjData(env.model)
+    data.qpos[:] = env._qpos[0]
+    mujoco.mj_forward(env.model, data)
+    link5 = data.xpos[env.model.body("panda_link5").id]
+    q = env._qpos[0].copy()
+    q[env._obj_qadr : env._obj_qadr + 3] = link5  # the box around the forearm, env 0 only
+    env._qpos[0] = q
+    env.batch.forward(stage=1)
+    env.step(np.zeros((2, 9)))
+    assert env.step_arm_object_distance[0] < -0.02, "the forearm is inside the box"
+    assert env.step_arm_object_distance[1] == pytest.approx(0.05)
+
+
+def test_fingers_hold_their_limits_under_a_200_n_push():
+    """A box wedged between the fingers must not pry them open past 4 cm (a policy did,
+    at the default limit softness: 20 N opened a finger 5.6 mm past its limit)."""
+    import mujoco
+
+    env = BoxEnv(task_config("push-grasp", randomization="none"), 1, seed=0, nthread=1)
+    m = env.model
+    data = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, data, 0)
+    joints = [m.joint(f"panda_finger_joint{i}") for i in (1, 2)]
+    bodies = [m.body(n).id for n in ("panda_leftfinger", "panda_rightfinger")]
+    for _ in range(400):  # 2 s, the gripper commanded to 4 cm, 200 N opening each finger
+        mujoco.mj_forward(m, data)
+        for joint, body in zip(joints, bodies, strict=True):
+            data.xfrc_applied[body, :3] = 200.0 * data.xaxis[joint.id]
+        mujoco.mj_step(m, data)
+    opening = [data.qpos[m.jnt_qposadr[j.id]] for j in joints]
+    assert max(opening) < 0.04 + 0.002

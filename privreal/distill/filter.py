@@ -13,6 +13,7 @@ class FilterConfig:
     """Bounds a kept rollout respects (SI units)."""
 
     max_table_force_n: float = 5.0  # robot <-> table: any real push on the table is rejected
+    min_arm_object_distance_m: float = 0.0  # arm links may touch the box, never pass into it
     workspace_min_m: tuple[float, float, float] = (0.15, -0.6, -0.05)  # TCP box, base frame
     workspace_max_m: tuple[float, float, float] = (0.9, 0.6, 0.8)
 
@@ -26,6 +27,8 @@ def filter_rollouts(rollouts: list[Rollout], cfg: FilterConfig) -> tuple[list[Ro
             reasons["not_successful"] += 1
         elif r.max_table_force_n > cfg.max_table_force_n:
             reasons["table_contact"] += 1
+        elif r.min_arm_object_distance_m < cfg.min_arm_object_distance_m:
+            reasons["arm_through_object"] += 1
         elif (r.tcp < lo).any() or (r.tcp > hi).any():
             reasons["left_workspace"] += 1
         else:

@@ -158,6 +158,7 @@ def _trajectory(
         "goal": r.goal.tolist(),
         "randomization": r.randomization,
         "max_table_force_n": r.max_table_force_n,
+        "min_arm_object_distance_m": r.min_arm_object_distance_m,
         "contact_events": r.contact_events,
         "final_object_pos": r.final_object_pos.tolist(),
     }

@@ -20,7 +20,9 @@ class Rollout:
     q: arm joints at every physics step (T, 7) rad, row 0 the initial state; fingers: (T, 2) m;
     finger_target: per-finger opening commanded at each control step (C,) m; dt_s: physics
     step; tcp: TCP position per control step (C, 3) m; goal (3,) m; randomization: what was
-    drawn at reset; max_table_force_n: largest robot <-> table contact force; contact_events:
+    drawn at reset; max_table_force_n: largest robot <-> table contact force;
+    min_arm_object_distance_m: closest the arm links (not the hand: they do not collide with
+    the box in simulation) came to the box, at control steps, negative inside it; contact_events:
     intervals of control steps [first, last] with robot <-> table contact ("table") and with
     the object between both finger pads ("grasp").
     """
@@ -36,6 +38,7 @@ class Rollout:
     substeps: int
     randomization: dict
     max_table_force_n: float
+    min_arm_object_distance_m: float
     final_object_pos: np.ndarray
     contact_events: list[dict]
 
@@ -76,6 +79,7 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
     targets = [[] for _ in range(n)]
     tcps = [[] for _ in range(n)]
     table_force = [[] for _ in range(n)]
+    arm_distance = np.full(n, np.inf)
     grasped = [[] for _ in range(n)]
     active = np.ones(n, dtype=bool)
     success = np.zeros(n, dtype=bool)
@@ -88,6 +92,7 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
             targets[i].append(env.step_finger_target[i])
             tcps[i].append(env.step_tcp_pos[i])
             table_force[i].append(r.robot_table_force[i])
+            arm_distance[i] = min(arm_distance[i], env.step_arm_object_distance[i])
             grasped[i].append(bool((r.pad_contacts[i] > 0).all()))
         done = (r.terminated | r.truncated | r.success) & active  # ends at the goal
         success[done] = r.success[done]
@@ -110,6 +115,7 @@ def _one_round(env: BoxEnv, policy: Policy, first_index: int) -> list[Rollout]:
                 substeps=env.cfg.control.substeps,
                 randomization=drawn[i],
                 max_table_force_n=float(max(table_force[i])),
+                min_arm_object_distance_m=float(arm_distance[i]),
                 final_object_pos=final_obj[i],
                 contact_events=_intervals(np.array(table_force[i]) > TABLE_CONTACT_N, "table")
                 + _intervals(np.array(grasped[i]), "grasp"),

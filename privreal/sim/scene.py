@@ -31,6 +31,8 @@ FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 # Collision bits.
 _HAND, _OBJECT, _TABLE, _VIRTUAL, _ARM = 1, 2, 4, 8, 16
 HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
+ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
+ARM_DISTANCE_CUTOFF_M = 0.05  # arm-object distance sensors read at most this
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,7 +112,12 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         joint.armature = sim["armature"]
         joint.damping = [sim["damping"], 0.0, 0.0]
     for name in FINGER_JOINTS:
-        spec.joint(name).solref_limit = [0.002, 1.0]
+        # Hard finger limits: at MuJoCo's default impedance 20 N opened a finger 5.6 mm past
+        # its 4 cm limit, and policies wedged the box diagonally between fingers pushed 1 cm
+        # open. Now 200 N opens it 1.3 mm. (MuJoCo raises a time constant below 2 timesteps
+        # to 2 timesteps, 0.01 s.)
+        spec.joint(name).solref_limit = [0.01, 1.0]
+        spec.joint(name).solimp_limit = [0.99, 0.999, 0.001, 0.5, 2.0]
     # The URDF's <mimic> becomes a joint equality; the real hand couples its fingers
     # mechanically, so make it stiff (default 0.02 s let a grasped box push one finger 2 mm
     # past its limit while the other closed).
@@ -219,5 +226,20 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(cfg: SceneConfig) -> mujoco.MjModel:
-    return build_spec(cfg).compile()
+def build_model(cfg: SceneConfig, arm_object_distance: bool = False) -> mujoco.MjModel:
+    """The compiled scene. arm_object_distance adds one signed-distance sensor per arm link
+    to the box (m, negative inside, at most ARM_DISTANCE_CUTOFF_M): the arm does not collide
+    with the box in simulation, so a recording must see whether it passed through it."""
+    spec = build_spec(cfg)
+    if arm_object_distance:
+        for body in ARM_BODIES:
+            spec.add_sensor(
+                name=f"{body}_object_distance",
+                type=mujoco.mjtSensor.mjSENS_GEOMDIST,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                objname=body,
+                reftype=mujoco.mjtObj.mjOBJ_GEOM,
+                refname="object",
+                cutoff=ARM_DISTANCE_CUTOFF_M,
+            )
+    return spec.compile()

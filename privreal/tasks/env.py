@@ -12,7 +12,7 @@ import mujoco.batch
 import numpy as np
 
 from privreal.privileges import gate_open, virtual_force
-from privreal.sim.scene import ARM_JOINTS, TABLE_TOP_Z, build_model
+from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
 from privreal.tasks.config import TaskConfig
 
@@ -80,7 +80,7 @@ class BoxEnv:
     ):
         self.cfg = cfg
         self.num_envs = num_envs
-        self.model = build_model(cfg.scene)
+        self.model = build_model(cfg.scene, arm_object_distance=record)
         self.batch = mujoco.batch.Batch(self.model, num_envs, nthread, persistent=True)
         self.rng = np.random.default_rng(seed)
         self.record = record
@@ -114,6 +114,9 @@ class BoxEnv:
         self._obj_site = m.site("object").id
         self._tcp_body = m.site_bodyid[self._tcp_site]
         self._sensor_adr = {m.sensor(i).name: m.sensor_adr[i] for i in range(m.nsensor)}
+        self._arm_distance_adr = [
+            self._sensor_adr[f"{b}_object_distance"] for b in ARM_BODIES if record
+        ]
         self._arm_range = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]]
         self._key_qpos = m.key_qpos[0].copy()
         self._vt_offset = m.key_mpos[0].copy()  # virtual table at Delta_R = 0
@@ -160,11 +163,13 @@ class BoxEnv:
             else {}
         )
         # When recording, the last step before any reset: arm+finger positions at every
-        # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3).
+        # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3),
+        # the arm's signed distance to the object (N,) m (capped at ARM_DISTANCE_CUTOFF_M).
         self.substep_qpos: np.ndarray | None = None
         self.step_finger_target: np.ndarray | None = None
         self.step_tcp_pos: np.ndarray | None = None
         self.step_object_pos: np.ndarray | None = None
+        self.step_arm_object_distance: np.ndarray | None = None
         self.reset(np.arange(n))
 
     # ----------------------------------------------------------------- privileges
@@ -539,6 +544,7 @@ class BoxEnv:
         if self.record:
             self.step_tcp_pos = self.tcp_pos().copy()
             self.step_object_pos = self.object_pos().copy()
+            self.step_arm_object_distance = self._sensor[:, self._arm_distance_adr].min(axis=1)
 
         obs, critic = self.observe()  # terminal observation, before reset
         done = np.flatnonzero(terminated | truncated)
