@@ -81,3 +81,19 @@ def test_logged_episode_return_is_the_whole_episode_across_iterations():
         total += reward.numpy()
     assert venv.stats["episodes"] == 2
     assert np.allclose(sorted(venv.stats["returns"]), sorted(total), rtol=1e-5)
+
+
+def test_gripper_is_binary_and_moves_at_the_hands_speed():
+    """a[6] < 0 closes, a[6] >= 0 opens, each finger's target moving 0.05 m/s x 40 ms = 2 mm
+    per control step, whatever the magnitude."""
+    env = BoxEnv(task_config("push-grasp", "none"), 2, seed=0, nthread=1)
+    action = np.zeros((2, 9))
+    action[:, 6] = [-0.01, 0.0]
+    targets = []
+    for _ in range(3):
+        env.step(action)
+        targets.append(env.finger_target.copy())
+    assert np.allclose(targets, [[0.038, 0.04], [0.036, 0.04], [0.034, 0.04]])
+    action[0, 6] = 1.0
+    env.step(action)
+    assert env.finger_target[0] == pytest.approx(0.036)

@@ -25,7 +25,7 @@ def train_command(
     resume: Path | None = typer.Option(None, help="Checkpoint to continue from."),
     eval_interval: int = typer.Option(10, help="Iterations between no-privilege evaluations."),
     pregrasp_fraction: float = typer.Option(
-        0.0, help="Fraction of resets that start at a side grasp or its approach (never counted)."
+        0.0, help="Fraction of resets starting with the open hand near a side grasp (not counted)."
     ),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
 ) -> None:

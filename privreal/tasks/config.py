@@ -29,13 +29,15 @@ class ControlConfig:
       [0:3] TCP translation this control step: a * pos_step_m, world frame, m; the target
             is kept inside the workspace box [workspace_low_m, workspace_high_m];
       [3:6] TCP rotation this control step: rotation vector a * rot_step_rad, world frame;
-      [6]   gripper: per-finger opening target change, a * finger_speed_mps * dt m
-            (opening kept in [0, 0.04] m);
+      [6]   gripper: close if a < 0, else open (IsaacLab's binary gripper); the per-finger
+            opening target moves to 0 or 0.04 m at finger_speed_mps;
       [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
 
-    Increments make a = 0 "hold the current pose and opening", so any start state (e.g. a pre-grasp
+    Pose increments make a = 0 "hold the current pose", so any start state (e.g. a pre-grasp
     start with the hand turned 90 deg) is stable under a neutral policy; absolute pose
-    targets pulled every such start back to their zero (docs/RESULTS.md). The increment is
+    targets pulled every such start back to their zero (docs/RESULTS.md). The gripper is
+    binary because an opening increment left closing to a random walk of about 1 mm per
+    step, which exploration did not turn into a grasp (docs/RESULTS.md). The increment is
     the joint servo's target offset from the current pose; the arm's PD servo covers about
     a third of it in one 40 ms step (measured: 16.5 mm and 0.098 rad at |a| = 1), so
     exploration noise (std 0.5) random-walks the hand by about 8 mm per step.

@@ -484,7 +484,8 @@ class BoxEnv:
         action = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         self._ctrl[:, :7] = self._ik_targets(action)
         max_move = cfg.control.finger_speed_mps * self.dt  # per finger, m per control step
-        self.finger_target = np.clip(self.finger_target + action[:, 6] * max_move, 0.0, 0.04)
+        goal_opening = np.where(action[:, 6] < 0.0, 0.0, 0.04)
+        self.finger_target += np.clip(goal_opening - self.finger_target, -max_move, max_move)
         self._ctrl[:, 7] = self.finger_target
 
         p_obj, p_tcp = self.object_pos().copy(), self.tcp_pos().copy()
