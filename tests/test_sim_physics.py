@@ -35,18 +35,22 @@ def move_object(env: BoxEnv, x: float, y: float) -> None:
     env.batch.forward(stage=1)
 
 
-def descend(env: BoxEnv, steps: int) -> list[float]:
+def descend(env: BoxEnv, steps: int, forces: list | None = None) -> list[float]:
+    """TCP heights (m) while commanding straight down; robot-table forces (N) into `forces`."""
     heights = []
     for _ in range(steps):
-        env.step(DOWN[None])
+        result = env.step(DOWN[None])
         heights.append(float(env.tcp_pos()[0, 2]))
+        if forces is not None:
+            forces.append(float(result.robot_table_force[0]))
     return heights
 
 
 def test_hand_passes_below_real_table_and_stops_on_virtual_table():
     env = make_env(stage=1, delta_r=0.2)
     move_object(env, 0.75, 0.2)  # out of the hand's way
-    heights = descend(env, 60)
+    forces = []
+    heights = descend(env, 60, forces)
     # The finger pads' lower edge is about 2 cm below the TCP.
     assert min(heights) < TABLE_TOP_Z - 0.15, "the hand should pass through the real table"
     # The virtual table's top is at -0.2 m; the pads stop on it (1 cm soft-contact allowance).
@@ -54,7 +58,7 @@ def test_hand_passes_below_real_table_and_stops_on_virtual_table():
     # Pressed on, the hand tilts (increments hold whatever pose it is pushed into) but it
     # stays well below the real table top.
     assert max(heights[-20:]) < TABLE_TOP_Z - 0.1, "the hand should stay down there"
-    assert env.step(DOWN[None]).robot_table_force[0] > 1.0
+    assert max(forces[-20:]) > 1.0, "pressing on the virtual table"
 
 
 def test_stage3_hand_stops_on_real_table():
@@ -312,3 +316,18 @@ def test_fingers_hold_their_limits_under_a_200_n_push():
         mujoco.mj_step(m, data)
     opening = [data.qpos[m.jnt_qposadr[j.id]] for j in joints]
     assert max(opening) < 0.04 + 0.002
+
+
+def test_success_bounds_how_far_the_pads_press_into_the_box():
+    """The scripted side grasp carries the box with its pads 0.6 mm inside it (3 mm while
+    closing): a success at the default 4 mm bound, none at 0.3 mm. (A policy had wedged the
+    box between open fingers with its pads 5-9 mm inside it.)"""
+    import dataclasses
+
+    def grasp(bound_m: float) -> bool:
+        env = make_env(stage=1, delta_r=0.3)
+        success = dataclasses.replace(env.cfg.success, pad_penetration_m=bound_m)
+        env.cfg = env.cfg.replace(success=success)
+        return _side_grasp_with(env)
+
+    assert grasp(0.004) and not grasp(0.0003)

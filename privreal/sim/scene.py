@@ -32,6 +32,8 @@ FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 _HAND, _OBJECT, _TABLE, _VIRTUAL, _ARM = 1, 2, 4, 8, 16
 HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
+HARD_SOLIMP = [0.99, 0.999, 0.001, 0.5, 2.0]  # finger limits, finger coupling
+CONTACT_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]  # every geom
 ARM_DISTANCE_CUTOFF_M = 0.05  # arm-object distance sensors read at most this
 
 
@@ -117,13 +119,13 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         # open. Now 200 N opens it 1.3 mm. (MuJoCo raises a time constant below 2 timesteps
         # to 2 timesteps, 0.01 s.)
         spec.joint(name).solref_limit = [0.01, 1.0]
-        spec.joint(name).solimp_limit = [0.99, 0.999, 0.001, 0.5, 2.0]
+        spec.joint(name).solimp_limit = HARD_SOLIMP
     # The URDF's <mimic> becomes a joint equality; the real hand couples its fingers
     # mechanically, so make it stiff (default 0.02 s let a grasped box push one finger 2 mm
     # past its limit while the other closed).
     for eq in spec.equalities:
         eq.solref = [0.002, 1.0]
-        eq.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
+        eq.solimp = HARD_SOLIMP
 
     for i, name in enumerate(ARM_JOINTS):
         joint = spec.joint(name)
@@ -207,6 +209,15 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
             refname="object",
             intprm=[1, 0, 1],  # data: found (count); no reduction; one slot
         )
+        spec.add_sensor(  # signed distance, m: negative = the pad is inside the box
+            name=f"{pad}_object_distance",
+            type=mujoco.mjtSensor.mjSENS_GEOMDIST,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=pad,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname="object",
+            cutoff=0.01,
+        )
     spec.add_sensor(
         name="robot_table",
         type=mujoco.mjtSensor.mjSENS_CONTACT,
@@ -216,6 +227,12 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         refname="virtual_table",
         intprm=[3, 3, 1],  # data: found + force; reduce: net force
     )
+
+    # Harder contacts: at MuJoCo's default impedance (0.9-0.95) a policy pressed the finger
+    # pads 1.2-1.7 cm into the box's sides, wedging it; here 5-9 mm (success also bounds the
+    # pads' penetration). Harder still (0.97-0.995) made a scripted side grasp slip.
+    for g in spec.geoms:
+        g.solimp = CONTACT_SOLIMP
 
     home = np.asarray(cfg.initial_arm_q, dtype=float)
     key = spec.add_key(name="home")

@@ -80,6 +80,7 @@ class SuccessConfig:
     goal_tolerance_m: float = 0.05
     joint_limit_tolerance_rad: float = 0.01
     finger_limit_tolerance_m: float = 0.001
+    pad_penetration_m: float = 0.004  # a scripted grasp holds at 0.6 mm; a wedged box 5-9 mm
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,9 +108,11 @@ class PrivilegeConfig:
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
     # this fraction of a training env's resets starts with the open hand turned 90 deg for a
     # side grasp of the box's +y end (fingers closing vertically; box at yaw 0, x at the pose
-    # centre), backed off along +y by U(back) and raised by U(up) m from the grasp point
-    # (2.5 cm deep, mid-height). Places: "edge" (box overhanging the +y table edge by
-    # pregrasp_overhang_m, hand beyond the edge: valid in every stage; push-grasp only) and
+    # centre), backed off along +y and raised from the grasp point (2.5 cm deep, mid-height):
+    # half the poses by U(at_back) and U(at_up) m (around the box already: close and lift),
+    # half by U(approach_back) and U(approach_up) (move in first). Places: "edge" (box
+    # overhanging the +y table edge by pregrasp_overhang_m, hand beyond the edge: valid in
+    # every stage; push-grasp only) and
     # "through" (box at the pose centre, the lower finger below the table top: only while the
     # virtual table is >= pregrasp_through_min_delta_r_m below it). The hand always starts
     # open: starts with the fingers already closed on the box taught the policy to close
@@ -118,8 +121,10 @@ class PrivilegeConfig:
     pregrasp_start_fraction: float = 0.0
     pregrasp_overhang_m: float = 0.04
     pregrasp_through_min_delta_r_m: float = 0.1
-    pregrasp_back_m: tuple[float, float] = (0.0, 0.08)
-    pregrasp_up_m: tuple[float, float] = (0.0, 0.2)  # up to the start height
+    pregrasp_at_back_m: tuple[float, float] = (0.0, 0.02)
+    pregrasp_at_up_m: tuple[float, float] = (0.0, 0.005)
+    pregrasp_approach_back_m: tuple[float, float] = (0.02, 0.08)
+    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.2)  # up to the start height
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

@@ -221,8 +221,8 @@ class BoxEnv:
 
         place: "through" (box at the pose centre) or "edge" (box overhanging the +y edge).
         The open hand is turned for a side grasp of the box's +y end, backed off and raised
-        from the grasp point: PREGRASP_POSES draws per place, the unreachable ones and the
-        ones touching the box dropped."""
+        from the grasp point: PREGRASP_POSES draws per place (half around the box, half
+        further off), the unreachable ones and the ones touching the box dropped."""
         cfg, pc = self.cfg, self.cfg.privileges
         cx, cy, _ = cfg.randomization.object_pose_center
         half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
@@ -231,11 +231,18 @@ class BoxEnv:
             edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
             box_y["edge"] = edge + pc.pregrasp_overhang_m - half_y
         rng = np.random.default_rng(0)  # the same bank for every seed
+        half = PREGRASP_POSES // 2
         offsets = np.stack(
             [
-                np.zeros(PREGRASP_POSES),
-                rng.uniform(*pc.pregrasp_back_m, size=PREGRASP_POSES),
-                rng.uniform(*pc.pregrasp_up_m, size=PREGRASP_POSES),
+                np.zeros(2 * half),
+                np.r_[
+                    rng.uniform(*pc.pregrasp_at_back_m, size=half),
+                    rng.uniform(*pc.pregrasp_approach_back_m, size=half),
+                ],
+                np.r_[
+                    rng.uniform(*pc.pregrasp_at_up_m, size=half),
+                    rng.uniform(*pc.pregrasp_approach_up_m, size=half),
+                ],
             ],
             axis=1,
         )
@@ -420,6 +427,18 @@ class BoxEnv:
             axis=1,
         )
 
+    def pad_object_distance(self) -> np.ndarray:
+        """(N, 2) signed distance of the left and right pad to the object, m (negative:
+        inside it; capped at 1 cm)."""
+        s = self._sensor
+        return np.stack(
+            [
+                s[:, self._sensor_adr["leftfinger_pad_object_distance"]],
+                s[:, self._sensor_adr["rightfinger_pad_object_distance"]],
+            ],
+            axis=1,
+        )
+
     def observe(self, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Policy (n, 60) and critic (n, 68) observations of `ids` (default all), fresh."""
         i = slice(None) if ids is None else ids
@@ -569,7 +588,8 @@ class BoxEnv:
         )
 
     def _success(self) -> np.ndarray:
-        """Physically valid success: at the goal, between both pads, all joints in limits."""
+        """Physically valid success: lifted to the goal, between both pads (not pressed into
+        the box), all joints in limits."""
         s = self.cfg.success
         at_goal = np.linalg.norm(self.object_pos() - self.goal, axis=1) < s.goal_tolerance_m
         held = (self.pad_contacts() > 0).all(axis=1)
@@ -580,7 +600,8 @@ class BoxEnv:
         ft = s.finger_limit_tolerance_m
         fingers_ok = ((fingers >= -ft) & (fingers <= 0.04 + ft)).all(axis=1)
         lifted = self.lowest_corner_z() > TABLE_TOP_Z + self.cfg.reward.lift_height_m
-        return at_goal & held & arm_ok & fingers_ok & lifted
+        pads_out = (self.pad_object_distance() > -s.pad_penetration_m).all(axis=1)
+        return at_goal & held & arm_ok & fingers_ok & lifted & pads_out
 
 
 def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
