@@ -215,14 +215,16 @@ def _helped_env(stage: int, delta_r: float, seed: int = 0):
 
 
 def _into_grasp(env: BoxEnv, step=None) -> bool:
-    """Script from a pre-grasp start: back off along +y, go down to the grasp height, move in
-    to the grasp point, close, lift to the goal; True once a success is seen."""
+    """Script from a pre-grasp start: unless the fingers are around the box already, back
+    off along +y, go down to the grasp height and move in to the grasp point; then close and
+    lift to the goal. True once a success is seen."""
     tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
     at = tuple(box + [0, env.half_size[0, 1] - 0.025, 0])  # 2.5 cm deep, mid-height
     back, low = (at[0], at[1] + 0.05, tcp[2]), (at[0], at[1] + 0.05, at[2])
-    up = (at[0], at[1], 0.2)
-    moves = [(back, 1, 15), (low, 1, 25), (at, 1, 20), (at, -1, 15), (up, -1, 30)]
-    return _drive(env, [*moves, (tuple(env.goal[0]), -1, 60)], step)
+    around = tcp[1] - at[1] < 0.025 and tcp[2] - at[2] < 0.01
+    moves = [] if around else [(back, 1, 15), (low, 1, 25), (at, 1, 20)]
+    lift = [(at, -1, 15), ((at[0], at[1], 0.2), -1, 30), (tuple(env.goal[0]), -1, 60)]
+    return _drive(env, [*moves, *lift], step)
 
 
 @pytest.mark.parametrize(
