@@ -233,17 +233,23 @@ def _into_grasp(env: BoxEnv, step=None) -> bool:
 )
 def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delta_r, places):
     seen, successes = set(), []
-    for seed in range(12):
+    for seed in range(40):  # every start is checked; the first 12 are driven
         venv = _helped_env(stage, delta_r, seed)
         env = venv.env
         assert env.helped[0]
         tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
-        seen.add("edge" if box[1] > 0.2 else "through")
+        closed = env.finger_target[0] == 0.0
+        seen.add(("edge" if box[1] > 0.2 else "through", closed))
         offset = tcp - (box + [0, env.half_size[0, 1] - 0.025, 0])
-        # Open, at most 8 cm back along +y and 20 cm up from the grasp point.
-        assert abs(offset[0]) < 5e-3 and -0.005 < offset[1] < 0.085
-        assert -0.005 < offset[2] < 0.205 and env.finger_target[0] == 0.04
-        assert np.allclose(env.finger_q()[0], 0.04, atol=1e-6)
+        if closed:  # at the grasp point, each finger touching the box
+            assert np.linalg.norm(offset) < 5e-3
+            assert np.allclose(env.finger_q()[0], env.half_size[0, 2], atol=1e-6)
+        else:  # open, at most 8 cm back along +y and 20 cm up from the grasp point
+            assert abs(offset[0]) < 5e-3 and -0.005 < offset[1] < 0.085
+            assert -0.005 < offset[2] < 0.205 and env.finger_target[0] == 0.04
+            assert np.allclose(env.finger_q()[0], 0.04, atol=1e-6)
+        if seed >= 12:
+            continue
         table_force = []
 
         def step(action, venv=venv, table_force=table_force):
@@ -253,7 +259,7 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
 
         successes.append(_into_grasp(env, step))
         assert max(table_force[:5]) < 1.0, "the start pose touches no table"
-    assert seen == places
+    assert seen == {(place, closed) for place in places for closed in (False, True)}
     # A fixed script (move in, close, lift to the goal) from each start: most succeed.
     assert np.mean(successes) >= 0.75, successes
 

@@ -112,13 +112,15 @@ class PrivilegeConfig:
     # half the poses by U(at_back) and U(at_up) m (around the box already: close and lift),
     # half by U(approach_back) and U(approach_up) (move in first). Places: "edge" (box
     # overhanging the +y table edge by pregrasp_overhang_m, hand beyond the edge: valid in
-    # every stage; push-grasp only) and
-    # "through" (box at the pose centre, the lower finger below the table top: only while the
-    # virtual table is >= pregrasp_through_min_delta_r_m below it). The hand always starts
-    # open: starts with the fingers already closed on the box taught the policy to close
-    # from every state (docs/RESULTS.md). Such episodes train the policy but never count for
-    # the curriculum, and evaluation (`play`, `distill`) never uses them.
+    # every stage; push-grasp only) and "through" (box at the pose centre, the lower finger
+    # below the table top: only while the virtual table is >= pregrasp_through_min_delta_r_m
+    # below it). A pregrasp_closed_fraction of them start at the grasp point with the fingers
+    # closed on the box instead: with open hands only, the policy never closed (docs/
+    # RESULTS.md); with closed ones only, it closed everywhere. Such episodes train the
+    # policy but never count for the curriculum, and evaluation (`play`, `distill`) never
+    # uses them.
     pregrasp_start_fraction: float = 0.0
+    pregrasp_closed_fraction: float = 1 / 3
     pregrasp_overhang_m: float = 0.04
     pregrasp_through_min_delta_r_m: float = 0.1
     pregrasp_at_back_m: tuple[float, float] = (0.0, 0.02)

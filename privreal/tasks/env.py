@@ -216,8 +216,9 @@ class BoxEnv:
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
 
-    def _pregrasp_starts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Start places -> (arm joints (n, 7) rad, box centre (x, y) m).
+    def _pregrasp_starts(self) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Start places -> (open-hand arm joints (n, 7) rad, the grasp pose's (7,) rad, box
+        centre (x, y) m).
 
         place: "through" (box at the pose centre) or "edge" (box overhanging the +y edge).
         The open hand is turned for a side grasp of the box's +y end, backed off and raised
@@ -261,12 +262,15 @@ class BoxEnv:
                     if arm_q is not None and not _touches_object(self.model, arm_q, box)
                 ]
             )
-            starts[place] = (q, box[:2])
+            grasp_q = _side_grasp_q(self.model, self._tcp_site, grasp, cfg.control.ik_damping)
+            starts[place] = (q, grasp_q, box[:2])
         return starts
 
     def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
         """Put a `pregrasp_start_fraction` of `ids` into a start place valid at delta_r
-        (uniform over places, then over a place's poses), fingers open."""
+        (uniform over places); of those, `pregrasp_closed_fraction` at the grasp pose with the
+        fingers touching the box and commanded closed, the others open at one of the place's
+        poses."""
         pc = self.cfg.privileges
         places = [
             p
@@ -279,11 +283,16 @@ class BoxEnv:
         pick = self.rng.integers(len(places), size=len(chosen))
         for j, place in enumerate(places):
             sel = chosen[pick == j]
-            poses, xy = self._pregrasp[place]
+            poses, grasp_q, xy = self._pregrasp[place]
             n = len(sel)
-            self._set_poses(
-                sel, poses[self.rng.integers(len(poses), size=n)], np.tile(xy, (n, 1)), np.zeros(n)
-            )
+            closed = self.rng.uniform(size=n) < pc.pregrasp_closed_fraction
+            q_arm = np.where(closed[:, None], grasp_q, poses[self.rng.integers(len(poses), size=n)])
+            self._set_poses(sel, q_arm, np.tile(xy, (n, 1)), np.zeros(n))
+            grip = sel[closed]
+            q = self._qpos[grip]
+            q[:, self._finger_qadr] = self.half_size[grip, 2:3]  # each finger on the box
+            self._qpos[grip] = q
+            self.finger_target[grip] = 0.0  # as after a close command: squeezing
             self.helped[sel] = True
 
     def _randomize(self, ids: np.ndarray) -> None:
