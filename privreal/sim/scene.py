@@ -209,15 +209,7 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
             refname="object",
             intprm=[1, 0, 1],  # data: found (count); no reduction; one slot
         )
-        spec.add_sensor(  # signed distance, m: negative = the pad is inside the box
-            name=f"{pad}_object_distance",
-            type=mujoco.mjtSensor.mjSENS_GEOMDIST,
-            objtype=mujoco.mjtObj.mjOBJ_GEOM,
-            objname=pad,
-            reftype=mujoco.mjtObj.mjOBJ_GEOM,
-            refname="object",
-            cutoff=0.01,
-        )
+        _add_object_distance(spec, mujoco.mjtObj.mjOBJ_GEOM, pad, cutoff_m=0.01)
     spec.add_sensor(
         name="robot_table",
         type=mujoco.mjtSensor.mjSENS_CONTACT,
@@ -250,13 +242,19 @@ def build_model(cfg: SceneConfig, arm_object_distance: bool = False) -> mujoco.M
     spec = build_spec(cfg)
     if arm_object_distance:
         for body in ARM_BODIES:
-            spec.add_sensor(
-                name=f"{body}_object_distance",
-                type=mujoco.mjtSensor.mjSENS_GEOMDIST,
-                objtype=mujoco.mjtObj.mjOBJ_BODY,
-                objname=body,
-                reftype=mujoco.mjtObj.mjOBJ_GEOM,
-                refname="object",
-                cutoff=ARM_DISTANCE_CUTOFF_M,
-            )
+            _add_object_distance(spec, mujoco.mjtObj.mjOBJ_BODY, body, ARM_DISTANCE_CUTOFF_M)
     return spec.compile()
+
+
+def _add_object_distance(spec: mujoco.MjSpec, objtype, name: str, cutoff_m: float) -> None:
+    """Sensor `<name>_object_distance`: signed distance (m) from the geom or body `name` to the
+    box, negative inside it, at most cutoff_m."""
+    spec.add_sensor(
+        name=f"{name}_object_distance",
+        type=mujoco.mjtSensor.mjSENS_GEOMDIST,
+        objtype=objtype,
+        objname=name,
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname="object",
+        cutoff=cutoff_m,
+    )
