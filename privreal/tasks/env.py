@@ -114,9 +114,9 @@ class BoxEnv:
         self._obj_site = m.site("object").id
         self._tcp_body = m.site_bodyid[self._tcp_site]
         self._sensor_adr = {m.sensor(i).name: m.sensor_adr[i] for i in range(m.nsensor)}
-        self._arm_distance_adr = [
-            self._sensor_adr[f"{b}_object_distance"] for b in ARM_BODIES if record
-        ]
+        self._arm_distance_adr = (
+            [self._sensor_adr[f"{b}_object_distance"] for b in ARM_BODIES] if record else []
+        )
         self._arm_range = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]]
         self._key_qpos = m.key_qpos[0].copy()
         self._vt_offset = m.key_mpos[0].copy()  # virtual table at Delta_R = 0
