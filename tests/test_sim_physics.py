@@ -244,9 +244,10 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
         if closed:  # at the grasp point, each finger touching the box
             assert np.linalg.norm(offset) < 5e-3
             assert np.allclose(env.finger_q()[0], env.half_size[0, 2], atol=1e-6)
-        else:  # open, at most 8 cm back along +y and 20 cm up from the grasp point
-            assert abs(offset[0]) < 5e-3 and -0.005 < offset[1] < 0.085
-            assert -0.005 < offset[2] < 0.205 and env.finger_target[0] == 0.04
+        else:  # open: up to the start's height, 10 cm either way along y, sideways 8 cm
+            assert -0.005 < offset[2] < 0.185 and -0.105 < offset[1] < 0.105
+            assert abs(offset[0]) < 0.08 * offset[2] / 0.18 + 5e-3
+            assert env.finger_target[0] == 0.04
             assert np.allclose(env.finger_q()[0], 0.04, atol=1e-6)
         if seed >= 12:
             continue
@@ -262,6 +263,32 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
     assert seen == {(place, closed) for place in places for closed in (False, True)}
     # A fixed script (move in, close, lift to the goal) from each start: most succeed.
     assert np.mean(successes) >= 0.75, successes
+
+
+def test_pregrasp_boxes_lie_like_ordinary_starts_and_the_hand_turns_with_them():
+    """The helped box is drawn like an ordinary start's; at the grasp point the TCP sits
+    2.5 cm inside the box's +y end, the hand turned by the box's yaw."""
+    import dataclasses
+
+    cfg = task_config("push-grasp")
+    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
+    env = BoxEnv(cfg, 96, seed=3, nthread=1, help_starts=True)
+    env.set_privileges(1, 0.3, 0.06, 0)
+    env.reset(np.arange(96))
+    box, tcp = env.object_pos(), env.tcp_pos()
+    yaw = 2 * np.arctan2(env._qpos[:, env._obj_qadr + 6], env._qpos[:, env._obj_qadr + 3])
+    through = box[:, 1] < 0.15
+    assert through.sum() > 20 and (~through).sum() > 20
+    assert np.all(np.abs(box[through, :2] - [0.5, 0.0]) <= 0.08)
+    assert np.all(np.abs(yaw) <= np.pi / 6) and np.ptp(yaw[through]) > 0.5
+    closed = env.finger_target == 0.0
+    assert closed.sum() > 10
+    depth = cfg.scene.box_size_m[1] / 2 - 0.025
+    expected = box + depth * np.stack([-np.sin(yaw), np.cos(yaw), np.zeros(96)], axis=1)
+    np.testing.assert_allclose(tcp[closed], expected[closed], atol=5e-3)
+    tcp_x = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[:, :, 0]
+    np.testing.assert_allclose(tcp_x[closed, 0], np.cos(yaw[closed]), atol=0.02)
+    np.testing.assert_allclose(tcp_x[closed, 1], np.sin(yaw[closed]), atol=0.02)
 
 
 def test_pregrasp_episodes_never_reach_the_curriculum():

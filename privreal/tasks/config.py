@@ -107,26 +107,31 @@ class PrivilegeConfig:
     force_in_stage1: bool = False
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
     # this fraction of a training env's resets starts with the open hand turned 90 deg for a
-    # side grasp of the box's +y end (fingers closing vertically; box at yaw 0, x at the pose
-    # centre), backed off along +y and raised from the grasp point (2.5 cm deep, mid-height):
-    # half the poses by U(at_back) and U(at_up) m (around the box already: close and lift),
-    # half by U(approach_back) and U(approach_up) (move in first). Places: "edge" (box
+    # side grasp of the box's +y end (fingers closing vertically), the box drawn like an
+    # ordinary start's (a bank of poses). The TCP is placed from the grasp point (2.5 cm
+    # deep, mid-height), in the box's frame: half the poses around the box already (back
+    # along +y by U(at_back), up by U(at_up) m: close and lift), half on the way from the
+    # ordinary start (back by U(approach_back), over the box included; up by U(approach_up)
+    # to the start's height; sideways by up to approach_side m at that height, 0 at the
+    # grasp's). The hand's yaw follows the box's at the grasp height and the start's at the
+    # start height. With starts only beyond the box's end, the policy never learned the way
+    # from the ordinary start over the box (docs/RESULTS.md). Places: "edge" (box
     # overhanging the +y table edge by pregrasp_overhang_m, hand beyond the edge: valid in
-    # every stage; push-grasp only) and "through" (box at the pose centre, the lower finger
-    # below the table top: only while the virtual table is >= pregrasp_through_min_delta_r_m
-    # below it). A pregrasp_closed_fraction of them start at the grasp point with the fingers
-    # closed on the box instead: with open hands only, the policy never closed (docs/
-    # RESULTS.md); with closed ones only, it closed everywhere. Such episodes train the
-    # policy but never count for the curriculum, and evaluation (`play`, `distill`) never
-    # uses them.
+    # every stage; push-grasp only) and "through" (the lower finger below the table top:
+    # only while the virtual table is >= pregrasp_through_min_delta_r_m below it). A
+    # pregrasp_closed_fraction of them start at the grasp point with the fingers closed on
+    # the box instead: with open hands only, the policy never closed (docs/RESULTS.md); with
+    # closed ones only, it closed everywhere. Such episodes train the policy but never
+    # count for the curriculum, and evaluation (`play`, `distill`) never uses them.
     pregrasp_start_fraction: float = 0.0
     pregrasp_closed_fraction: float = 1 / 3
     pregrasp_overhang_m: float = 0.04
     pregrasp_through_min_delta_r_m: float = 0.1
     pregrasp_at_back_m: tuple[float, float] = (0.0, 0.02)
     pregrasp_at_up_m: tuple[float, float] = (0.0, 0.005)
-    pregrasp_approach_back_m: tuple[float, float] = (0.02, 0.08)
-    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.2)  # up to the start height
+    pregrasp_approach_back_m: tuple[float, float] = (-0.1, 0.1)
+    pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.18)  # the start TCP's height
+    pregrasp_approach_side_m: float = 0.08  # the ordinary start's box x range
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

@@ -38,7 +38,18 @@ CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1),
 TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
-PREGRASP_POSES = 64  # pre-grasp starts per place, solved once by IK
+PREGRASP_BOX_POSES = 16  # box poses per pre-grasp start place
+PREGRASP_POSES = 32  # open-hand candidate poses per box pose, solved once by IK
+
+
+@dataclasses.dataclass(frozen=True)
+class StartPlace:
+    """Pre-grasp starts at one place: per box pose b, the box (B, 3) (x m, y m, yaw rad),
+    the grasp pose's arm joints (B, 7) rad and the valid open-hand poses (n_b, 7) rad."""
+
+    box_poses: np.ndarray
+    grasp_q: np.ndarray
+    open_q: list[np.ndarray]
 
 
 @dataclasses.dataclass
@@ -216,61 +227,67 @@ class BoxEnv:
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
 
-    def _pregrasp_starts(self) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Start places -> (open-hand arm joints (n, 7) rad, the grasp pose's (7,) rad, box
-        centre (x, y) m).
+    def _pregrasp_starts(self) -> dict[str, "StartPlace"]:
+        """Start places -> their banks of pre-grasp starts, solved once by IK.
 
-        place: "through" (box at the pose centre) or "edge" (box overhanging the +y edge).
-        The open hand is turned for a side grasp of the box's +y end, backed off and raised
-        from the grasp point: PREGRASP_POSES draws per place (half around the box, half
-        further off), the unreachable ones and the ones touching the box dropped."""
+        place: "through" (the box around the pose centre, the lower finger below the table
+        top) or "edge" (the box overhanging the +y table edge). Per place,
+        PREGRASP_BOX_POSES box poses drawn like an ordinary start's (x, y, yaw; at the edge
+        only x, yaw at half the range), each with PREGRASP_POSES open-hand candidates around
+        a side grasp of the box's +y end (`PrivilegeConfig`), the unreachable ones and the
+        ones touching the box or the (virtual) table dropped."""
         cfg, pc = self.cfg, self.cfg.privileges
-        cx, cy, _ = cfg.randomization.object_pose_center
+        r, k = cfg.randomization, cfg.randomization.scale()
+        cx, cy, _ = r.object_pose_center
         half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
-        box_y = {"through": cy}
-        if not cfg.scene.walls:  # walls keep the box from overhanging
-            edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-            box_y["edge"] = edge + pc.pregrasp_overhang_m - half_y
         rng = np.random.default_rng(0)  # the same bank for every seed
-        half = PREGRASP_POSES // 2
-        offsets = np.stack(
-            [
-                np.zeros(2 * half),
-                np.r_[
-                    rng.uniform(*pc.pregrasp_at_back_m, size=half),
-                    rng.uniform(*pc.pregrasp_approach_back_m, size=half),
-                ],
-                np.r_[
-                    rng.uniform(*pc.pregrasp_at_up_m, size=half),
-                    rng.uniform(*pc.pregrasp_approach_up_m, size=half),
-                ],
-            ],
-            axis=1,
-        )
+        nb, npose = PREGRASP_BOX_POSES, PREGRASP_POSES
+        places = {"through": pc.pregrasp_through_min_delta_r_m}
+        if not cfg.scene.walls:  # walls keep the box from overhanging
+            places["edge"] = 0.0
         starts = {}
-        for place, y in box_y.items():
-            box = np.array([cx, y, TABLE_TOP_Z + half_z])
-            grasp = box + [0.0, half_y - 0.025, 0.0]
-            solved = [
-                _side_grasp_q(self.model, self._tcp_site, t, cfg.control.ik_damping)
-                for t in grasp + offsets
-            ]
-            q = np.array(
-                [
-                    arm_q
-                    for arm_q in solved
-                    if arm_q is not None and not _touches_object(self.model, arm_q, box)
-                ]
+        for place, delta_r in places.items():
+            u = lambda half, shape=(): rng.uniform(-half, half, size=(nb, *shape))  # noqa: E731
+            if place == "through":
+                xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
+                yaw = u(r.object_yaw_rad * k)
+            else:
+                yaw = u(r.object_yaw_rad * k / 2)
+                edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+                y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
+                xy = np.stack([cx + u(r.object_xy_m * k), y], axis=1)
+            boxes = np.column_stack([xy, yaw])
+            offsets = _pregrasp_offsets(pc, rng, nb, npose)  # (nb, npose + 1, 3), grasp first
+            local = offsets + [0.0, half_y - 0.025, 0.0]  # 2.5 cm deep, at mid-height
+            rot = _yaw_rot(yaw)  # (nb, 3, 3)
+            centre = np.column_stack([xy, np.full(nb, TABLE_TOP_Z + half_z)])
+            targets = centre[:, None] + np.einsum("bij,bpj->bpi", rot, local)
+            # The hand turns with the box at the grasp and back to the start's at its height.
+            hand_yaw = yaw[:, None] * (1.0 - offsets[:, :, 2] / pc.pregrasp_approach_up_m[1])
+            q, valid = _side_grasp_qs(
+                self.model,
+                targets.reshape(-1, 3),
+                hand_yaw.reshape(-1),
+                np.repeat(boxes, npose + 1, axis=0),
+                self._vt_offset - [0.0, 0.0, delta_r],
+                cfg.control.ik_damping,
             )
-            grasp_q = _side_grasp_q(self.model, self._tcp_site, grasp, cfg.control.ik_damping)
-            starts[place] = (q, grasp_q, box[:2])
+            q, (reached, touches) = q.reshape(nb, npose + 1, 7), valid.reshape(2, nb, npose + 1)
+            valid = reached & ~touches
+            valid[:, 0] = reached[:, 0]  # the grasp pose's open fingers touch the box
+            keep = valid[:, 0] & (valid[:, 1:].sum(axis=1) > 0)  # a grasp and an open pose
+            starts[place] = StartPlace(
+                box_poses=boxes[keep],
+                grasp_q=q[keep, 0],
+                open_q=[q[b, 1:][valid[b, 1:]] for b in np.flatnonzero(keep)],
+            )
         return starts
 
     def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
         """Put a `pregrasp_start_fraction` of `ids` into a start place valid at delta_r
-        (uniform over places); of those, `pregrasp_closed_fraction` at the grasp pose with the
-        fingers touching the box and commanded closed, the others open at one of the place's
-        poses."""
+        (uniform over places, then over the place's box poses); of those,
+        `pregrasp_closed_fraction` at the grasp pose with the fingers touching the box and
+        commanded closed, the others open at one of the box pose's open-hand poses."""
         pc = self.cfg.privileges
         places = [
             p
@@ -283,11 +300,15 @@ class BoxEnv:
         pick = self.rng.integers(len(places), size=len(chosen))
         for j, place in enumerate(places):
             sel = chosen[pick == j]
-            poses, grasp_q, xy = self._pregrasp[place]
+            bank = self._pregrasp[place]
             n = len(sel)
+            box = self.rng.integers(len(bank.box_poses), size=n)
             closed = self.rng.uniform(size=n) < pc.pregrasp_closed_fraction
-            q_arm = np.where(closed[:, None], grasp_q, poses[self.rng.integers(len(poses), size=n)])
-            self._set_poses(sel, q_arm, np.tile(xy, (n, 1)), np.zeros(n))
+            open_q = np.array(
+                [bank.open_q[b][self.rng.integers(len(bank.open_q[b]))] for b in box]
+            ).reshape(n, 7)
+            q_arm = np.where(closed[:, None], bank.grasp_q[box], open_q)
+            self._set_poses(sel, q_arm, bank.box_poses[box, :2], bank.box_poses[box, 2])
             grip = sel[closed]
             q = self._qpos[grip]
             q[:, self._finger_qadr] = self.half_size[grip, 2:3]  # each finger on the box
@@ -621,38 +642,95 @@ def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
     return 0.5 * np.cross(current, target, axis=1).sum(axis=2)
 
 
-def _touches_object(model: mujoco.MjModel, arm_q: np.ndarray, box_pos: np.ndarray) -> bool:
-    """Whether the robot at arm joints (7,) rad, fingers open, touches the box at (3,) m."""
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, 0)
-    data.qpos[:7] = arm_q
-    obj = model.joint("object")
-    data.qpos[model.jnt_qposadr[obj.id] : model.jnt_qposadr[obj.id] + 3] = box_pos
-    mujoco.mj_forward(model, data)
-    object_geom = model.geom("object").id
-    return any(object_geom in (c.geom1, c.geom2) for c in data.contact[: data.ncon])
+def _yaw_rot(yaw: np.ndarray) -> np.ndarray:
+    """Rotations about z, (n, 3, 3), for yaw angles (n,) rad."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    z, o = np.zeros_like(yaw), np.ones_like(yaw)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], 1)
 
 
-def _side_grasp_q(
-    model: mujoco.MjModel, tcp_site: int, target_pos: np.ndarray, damping: float
-) -> np.ndarray | None:
-    """Arm joints (7,) rad with the TCP at `target_pos` (3,) m, approaching along -y with the
-    fingers closing along z, or None if out of reach (residual > 2 mm or 1 deg). Damped
-    least squares from the start pose, kinematics only."""
+def _pregrasp_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.ndarray:
+    """TCP offsets (nb, npose + 1, 3) m from the grasp point, in the box frame (x along the
+    box, y out of its +y end, z up): the grasp point itself, then npose open-hand candidates,
+    half around the box already (`pregrasp_at_*`), half on the way from the start
+    (`pregrasp_approach_*`: sideways up to `pregrasp_approach_side_m` at the start height,
+    shrinking to 0 at the grasp height)."""
+    half = npose // 2
+    at = np.stack(
+        [
+            np.zeros((nb, half)),
+            rng.uniform(*pc.pregrasp_at_back_m, size=(nb, half)),
+            rng.uniform(*pc.pregrasp_at_up_m, size=(nb, half)),
+        ],
+        axis=-1,
+    )
+    up = rng.uniform(*pc.pregrasp_approach_up_m, size=(nb, npose - half))
+    side = pc.pregrasp_approach_side_m * up / pc.pregrasp_approach_up_m[1]
+    approach = np.stack(
+        [
+            rng.uniform(-1.0, 1.0, size=up.shape) * side,
+            rng.uniform(*pc.pregrasp_approach_back_m, size=up.shape),
+            up,
+        ],
+        axis=-1,
+    )
+    return np.concatenate([np.zeros((nb, 1, 3)), at, approach], axis=1)
+
+
+def _side_grasp_qs(
+    model: mujoco.MjModel,
+    targets: np.ndarray,
+    hand_yaw: np.ndarray,
+    boxes: np.ndarray,
+    virtual_table_pos: np.ndarray,
+    damping: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Arm joints (M, 7) rad with the TCP at `targets` (M, 3) m in a side grasp's orientation
+    turned by `hand_yaw` (M,) rad about z (approach -y, fingers closing along z), and (2, M)
+    bool: whether each was reached (2 mm, 1 deg), and whether the robot, fingers open,
+    touches the box lying at `boxes` (M, 3) (x m, y m, yaw rad) or the virtual table at
+    `virtual_table_pos` (3,) m. Damped least squares from the start pose, all at once."""
+    n = len(targets)
+    batch = mujoco.batch.Batch(model, n, 2, persistent=False)
+    qpos, site_xpos, site_xmat = (
+        batch.bind("qpos"),
+        batch.bind("site_xpos"),
+        batch.bind("site_xmat"),
+    )
+    batch.reset(keyframe=np.zeros(n, dtype=int), stage=mujoco.mjtStage.mjSTAGE_NONE)
+    tcp = model.site("tcp").id
+    rots = _yaw_rot(hand_yaw) @ SIDE_GRASP_ROT
+    lo, hi = model.jnt_range[:7, 0], model.jnt_range[:7, 1]
+    for _ in range(60):
+        batch.forward(stage=mujoco.mjtStage.mjSTAGE_POS)
+        p, rot = site_xpos[:, tcp], site_xmat[:, tcp].reshape(-1, 3, 3)
+        err = np.concatenate([targets - p, rotation_error(rot, rots)], axis=1)
+        jacp, jacr = batch.jac(np.full(n, model.site_bodyid[tcp]), p)
+        jac = np.concatenate([jacp, jacr], axis=1)[:, :, :7]
+        jjt = jac @ jac.transpose(0, 2, 1) + damping**2 * np.eye(6)
+        dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
+        qpos[:, :7] = np.clip(qpos[:, :7] + dq, lo, hi)
+    q = qpos[:, :7].copy()
+    reached = (np.linalg.norm(err[:, :3], axis=1) < 2e-3) & (
+        np.linalg.norm(err[:, 3:], axis=1) < np.radians(1.0)
+    )
+    touches = np.zeros(n, dtype=bool)
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, 0)
-    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-    for _ in range(200):
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        rot = data.site_xmat[tcp_site].reshape(3, 3)
-        err = np.r_[
-            target_pos - data.site_xpos[tcp_site],
-            rotation_error(rot[None], SIDE_GRASP_ROT)[0],
-        ]
-        mujoco.mj_jacSite(model, data, jacp, jacr, tcp_site)
-        jac = np.vstack([jacp, jacr])[:, :7]
-        data.qpos[:7] += jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), err)
-        data.qpos[:7] = np.clip(data.qpos[:7], model.jnt_range[:7, 0], model.jnt_range[:7, 1])
-    reached = np.linalg.norm(err[:3]) < 2e-3 and np.linalg.norm(err[3:]) < np.radians(1.0)
-    return data.qpos[:7].copy() if reached else None
+    obstacles = {model.geom("object").id, model.geom("virtual_table").id}
+    fixed = {0, model.body("object").id, model.body("virtual_table").id}
+    obj = model.jnt_qposadr[model.joint("object").id]
+    for i in np.flatnonzero(reached):
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        data.qpos[:7] = q[i]
+        x, y, yaw = boxes[i]
+        data.qpos[obj : obj + 2] = x, y
+        data.qpos[obj + 3 : obj + 7] = np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)
+        data.mocap_pos[0] = virtual_table_pos
+        mujoco.mj_forward(model, data)
+        for c in data.contact[: data.ncon]:
+            pair = {c.geom1, c.geom2}
+            bodies = {model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]}
+            if pair & obstacles and not bodies <= fixed:
+                touches[i] = True
+                break
+    return q, np.stack([reached, touches])
