@@ -48,6 +48,16 @@ class GripperAction:
     force_n: float = 0.0
     type: Literal["gripper"] = "gripper"
 
+    def to_dict(self) -> dict:
+        """The step as written in a library and a plan (this key order)."""
+        return {
+            "type": self.type,
+            "action": self.action,
+            "width_m": self.width_m,
+            "speed_mps": self.speed_mps,
+            "force_n": self.force_n,
+        }
+
 
 Step = ArmSegment | GripperAction
 

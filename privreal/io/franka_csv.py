@@ -124,15 +124,7 @@ def _render(traj: Trajectory, limits: RobotLimits, provenance: dict, checks: dic
                 }
             )
         else:
-            steps.append(
-                {
-                    "type": "gripper",
-                    "action": step.action,
-                    "width_m": step.width_m,
-                    "speed_mps": step.speed_mps,
-                    "force_n": step.force_n,
-                }
-            )
+            steps.append(step.to_dict())
     plan = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,

@@ -168,15 +168,7 @@ def _trajectory_doc(traj: Trajectory) -> dict:
             steps.append({"type": "arm", "segment": k, "payload_kg": step.payload_kg})
             k += 1
         else:
-            steps.append(
-                {
-                    "type": "gripper",
-                    "action": step.action,
-                    "width_m": step.width_m,
-                    "speed_mps": step.speed_mps,
-                    "force_n": step.force_n,
-                }
-            )
+            steps.append(step.to_dict())
     return {
         "object_pose": list(traj.object_pose),
         "start_q": np.asarray(traj.start_q, dtype=np.float64).tolist(),
