@@ -199,6 +199,19 @@ def test_hand_below_the_top_over_the_table_fails_both():
         assert checks["table"]["worst"] == pytest.approx(beyond["worst"], abs=1e-6)
 
 
+def test_a_finger_through_a_footprint_with_none_of_its_vertices_fails():
+    """A 1 mm column of table under the left finger's pad: no mesh vertex or box corner lies
+    in it, so only an exact mesh test sees the finger reach 1.9 cm below its top."""
+    x, y = 0.5975, 0.0  # the centre of the left finger's lowest box (half-extents >= 7.6 mm)
+    column = Table(-0.03, (x - 5e-4, x + 5e-4, y - 5e-4, y + 5e-4))
+    res = check_segment(hold(turned(0.0)), PANDA, table=column)["table"]
+    assert res["min_z_m"] is None or res["min_z_m"] > -0.03, "no vertex is in the column"
+    assert not res["ok"] and res["worst"] > 1.0
+    assert res["at"]["sample"] == 0
+    above = check_segment(hold(turned(0.0)), PANDA, table=Table(-0.06, column.xy_bounds_m))
+    assert above["table"]["ok"], "the pads end 4.96 cm below the TCP's plane: 6 cm is clear"
+
+
 def test_arm_nowhere_over_the_footprint_reports_no_height():
     res = check_segment(hold(turned(np.pi / 2)), PANDA, table=TABLE)["table"]
     assert res["ok"] and res["worst"] == 0.0

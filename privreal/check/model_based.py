@@ -6,6 +6,7 @@ kinematic structure and joint torque limits, close link geometry).
 
 import dataclasses
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -141,16 +142,50 @@ def _lowest_over_table(
     return (float(lowest[k]), k) if np.isfinite(lowest[k]) else (None, None)
 
 
+def _table_box(table: Table) -> tuple[coal.Box, coal.Transform3s]:
+    """The table as a 1 m thick box under its top (100 m wide for an infinite plane)."""
+    if table.xy_bounds_m is None:
+        size, centre = (100.0, 100.0), (0.0, 0.0)
+    else:
+        xmin, xmax, ymin, ymax = table.xy_bounds_m
+        size, centre = (xmax - xmin, ymax - ymin), ((xmin + xmax) / 2, (ymin + ymax) / 2)
+    box = coal.Box(size[0], size[1], 1.0)
+    return box, coal.Transform3s(np.eye(3), np.array([*centre, table.top_z_m - 0.5]))
+
+
+def _table_penetration(
+    rot: np.ndarray, pos: np.ndarray, shapes: list, table: Table
+) -> tuple[float, int | None]:
+    """The deepest penetration (m, 0 if none) of G collision shapes into the table, exact on
+    their meshes (coal), given their placements rot (K, G, 3, 3), pos (K, G, 3) at K rows,
+    and the first row index where one touches it (None if none does)."""
+    box, box_tf = _table_box(table)
+    request = coal.CollisionRequest()
+    request.enable_contact = True
+    deepest, first = 0.0, None
+    for k in range(len(rot)):
+        for g, shape in enumerate(shapes):
+            res = coal.CollisionResult()
+            if coal.collide(
+                shape, coal.Transform3s(rot[k, g], pos[k, g]), box, box_tf, request, res
+            ):
+                depth = max(-res.getContact(i).penetration_depth for i in range(res.numContacts()))
+                deepest = max(deepest, depth, 0.0)
+                first = k if first is None else first
+    return deepest, first
+
+
 def collision_checks(seg: ArmSegment, table: Table | None, index: int) -> dict[str, dict]:
     """self_collision and table on the collision meshes, every COLLISION_STRIDE rows.
 
     self_collision: worst CONTACT_WORST if any SRDF-enabled pair touches at a checked row, else
-    0.0 (limit 0: no contact); `pair` names the first colliding pair. table: no mesh vertex of
-    a link but the base may be in `table` (below its top and inside its footprint); worst 0.0
-    when clear, else 1 + penetration / PENETRATION_SCALE_M; limit: the top's height (m);
-    `min_z_m`: the lowest vertex height over the footprint at the checked rows (None if no
-    vertex is ever over it); `xy_bounds_m`: the footprint (None: infinite plane). table None
-    skips it.
+    0.0 (limit 0: no contact); `pair` names the first colliding pair. table: no link but the
+    base may touch `table` (below its top and inside its footprint), tested exactly on the
+    meshes (coal), so a link straddling the footprint's edge is seen too; worst 0.0 when
+    clear, else 1 + penetration / PENETRATION_SCALE_M (penetration: the deeper of the lowest
+    vertex's depth and coal's); limit: the top's height (m); `min_z_m`: the lowest vertex
+    height over the footprint at the checked rows (None if no vertex is ever over it);
+    `xy_bounds_m`: the footprint (None: infinite plane). table None skips it.
     """
     pm = load_panda(0.0)
     data, gdata = pm.data()
@@ -180,9 +215,16 @@ def collision_checks(seg: ArmSegment, table: Table | None, index: int) -> dict[s
         return out
     verts = _vertices(pm)
     min_z, r = _lowest_over_table(rot, pos, [verts[i] for i in judged], table)
+    shapes = [pm.geom.geometryObjects[i].geometry for i in judged]
+    depth, touch = _table_penetration(rot, pos, shapes, table)
     top = table.top_z_m
-    worst = 0.0 if min_z is None or min_z >= top else 1.0 + (top - min_z) / PENETRATION_SCALE_M
+    if min_z is not None and min_z < top:
+        depth = max(depth, top - min_z)
+    touched = touch is not None or (min_z is not None and min_z < top)
+    worst = 1.0 + depth / PENETRATION_SCALE_M if touched else 0.0
     bounds = None if table.xy_bounds_m is None else list(table.xy_bounds_m)
     at = None if r is None else int(rows[r])
+    if touched and (min_z is None or min_z >= top):  # only the meshes' faces reach in
+        at = int(rows[touch])
     out["table"] = result(worst, top, index, at, None, min_z_m=min_z, xy_bounds_m=bounds)
     return out
