@@ -158,7 +158,8 @@ def _side_grasp_with(env: BoxEnv, step=None) -> bool:
     return _drive(
         env,
         (
-            ((0.5, 0.16, 0.03), 1, 45),
+            ((0.5, 0.16, 0.15), 1, 45),  # turn the hand while moving beyond the box's end
+            ((0.5, 0.16, 0.03), 1, 30),
             ((0.5, 0.1, 0.03), 1, 20),  # in two moves: the TCP rose 2.6 cm in one
             ((0.5, 0.035, 0.03), 1, 30),
             ((0.5, 0.035, 0.03), -1, 20),

@@ -26,26 +26,34 @@ class ControlConfig:
     """Action space: a TCP pose increment, reached by damped least squares IK.
 
     Action layout (9,), each entry clipped to [-1, 1] by the env:
-      [0:3] TCP translation this control step: a * pos_step_m, world frame, m; the target
-            is kept inside the workspace box [workspace_low_m, workspace_high_m];
-      [3:6] TCP rotation this control step: rotation vector a * rot_step_rad, world frame;
+      [0:3] moves the TCP target position by a * pos_step_m this control step, world frame,
+            m; the target is kept inside the workspace box [workspace_low_m,
+            workspace_high_m] and within max_lead_m of the TCP;
+      [3:6] turns the TCP target orientation by the rotation vector a * rot_step_rad, world
+            frame, kept within max_lead_rad of the TCP's;
       [6]   gripper: close if a < 0, else open (IsaacLab's binary gripper); the per-finger
             opening target moves to 0 or 0.04 m at finger_speed_mps;
       [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
 
-    Pose increments make a = 0 "hold the current pose", so any start state (e.g. a pre-grasp
-    start with the hand turned 90 deg) is stable under a neutral policy; absolute pose
-    targets pulled every such start back to their zero (docs/RESULTS.md). The gripper is
-    binary because an opening increment left closing to a random walk of about 1 mm per
-    step, which exploration did not turn into a grasp (docs/RESULTS.md). The increment is
-    the joint servo's target offset from the current pose; the arm's PD servo covers about
-    a third of it in one 40 ms step (measured: 16.5 mm and 0.098 rad at |a| = 1), so
-    exploration noise (std 0.5) random-walks the hand by about 8 mm per step.
+    The target pose starts at the reset pose, so a = 0 holds it and any start state (e.g. a
+    pre-grasp start with the hand turned 90 deg) is stable under a neutral policy; absolute
+    pose targets pulled every such start back to their zero (docs/RESULTS.md). IK tracks the
+    target, so the servo's lag does not drift the hand: with increments from the measured
+    pose, 45 steps of translation turned the hand by 0.75 rad. The gripper is binary because
+    an opening increment left closing to a random walk of about 1 mm per step, which
+    exploration did not turn into a grasp (docs/RESULTS.md). At |a| = 1 the hand moves 6 mm
+    per 40 ms step (0.16 m/s) or turns 0.035 rad (0.9 rad/s). The steps are small so that
+    the policy's own exploration noise (std 0.5) leaves a grasp possible: a scripted close-
+    and-lift from open starts around the box succeeded from 69 % of 64 starts without noise
+    and 0 % with it at the earlier 5 cm / 0.3 rad increments, and 64 % and 38 % here
+    (docs/RESULTS.md).
     """
 
     substeps: int = 8  # physics steps per control step: 8 x 5 ms = 25 Hz control
-    pos_step_m: float = 0.05  # per axis at |a| = 1 (realized: about 0.4 m/s)
-    rot_step_rad: float = 0.3  # rotation vector per axis at |a| = 1 (realized: 2.5 rad/s)
+    pos_step_m: float = 0.02  # per axis at |a| = 1
+    rot_step_rad: float = 0.05  # rotation vector per axis at |a| = 1
+    max_lead_m: float = 0.02  # the target pose stays this close to the TCP
+    max_lead_rad: float = 0.1
     workspace_low_m: tuple[float, float, float] = (0.2, -0.45, -0.3)  # table edges +- 0.25
     workspace_high_m: tuple[float, float, float] = (0.8, 0.45, 0.5)
     ik_damping: float = 0.05

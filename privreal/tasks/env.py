@@ -164,6 +164,8 @@ class BoxEnv:
         self.prev_action = np.zeros((n, cfg.control.num_actions))
         self.finger_target = np.full(n, 0.04)
         self.tcp_prev = np.zeros((n, 3))
+        self.target_pos = np.zeros((n, 3))  # the TCP target pose the actions move, m
+        self.target_rot = np.tile(np.eye(3), (n, 1, 1))
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
@@ -226,6 +228,8 @@ class BoxEnv:
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
+        self.target_pos[ids] = self._site_xpos[ids, self._tcp_site]
+        self.target_rot[ids] = self._site_xmat[ids, self._tcp_site].reshape(-1, 3, 3)
 
     def _pregrasp_starts(self) -> dict[str, "StartPlace"]:
         """Start places -> their banks of pre-grasp starts, solved once by IK.
@@ -411,6 +415,8 @@ class BoxEnv:
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
+        self.target_pos[ids] = self._site_xpos[ids, self._tcp_site]
+        self.target_rot[ids] = self._site_xmat[ids, self._tcp_site].reshape(-1, 3, 3)
 
     def physics_step(self, arm_targets: np.ndarray, finger_target: np.ndarray) -> None:
         """One physics step (no policy, no privileges) with joint targets (N, 7) rad and
@@ -512,13 +518,32 @@ class BoxEnv:
 
     # ----------------------------------------------------------------- step
     def _ik_targets(self, action: np.ndarray) -> np.ndarray:
-        """Joint targets (N, 7) rad for the commanded TCP increment, by damped least squares."""
+        """Joint targets (N, 7) rad toward the TCP target pose, by damped least squares.
+
+        The action moves the target pose (it starts at the reset pose), which stays within
+        max_lead_m / max_lead_rad of the TCP; the IK then corrects whatever the servo's lag
+        left, so moving does not drift the hand's orientation."""
         c = self.cfg.control
-        tcp = self.tcp_pos()
+        tcp, rot = self.tcp_pos(), self._site_xmat[:, self._tcp_site].reshape(-1, 3, 3)
+        pos = np.clip(
+            self.target_pos + action[:, 0:3] * c.pos_step_m, c.workspace_low_m, c.workspace_high_m
+        )
+        lead = pos - tcp
+        pos = (
+            tcp
+            + lead * np.minimum(1.0, c.max_lead_m / (np.linalg.norm(lead, axis=1) + 1e-12))[:, None]
+        )
+        target_rot = rotvec_matrix(action[:, 3:6] * c.rot_step_rad) @ self.target_rot
+        ahead = rotation_error(rot, target_rot)
+        angle = np.linalg.norm(ahead, axis=1)
+        over = angle > c.max_lead_rad
+        if over.any():
+            scaled = ahead[over] * (c.max_lead_rad / angle[over])[:, None]
+            target_rot[over] = rotvec_matrix(scaled) @ rot[over]
+        self.target_pos, self.target_rot = pos, target_rot
         jacp, jacr = self.batch.jac(np.full(self.num_envs, self._tcp_body), tcp)
         jac = np.concatenate([jacp, jacr], axis=1)[:, :, self._arm_dadr]  # (N, 6, 7)
-        target = np.clip(tcp + action[:, 0:3] * c.pos_step_m, c.workspace_low_m, c.workspace_high_m)
-        err = np.concatenate([target - tcp, action[:, 3:6] * c.rot_step_rad], axis=1)
+        err = np.concatenate([pos - tcp, rotation_error(rot, target_rot)], axis=1)
         jjt = jac @ jac.transpose(0, 2, 1) + (c.ik_damping**2) * np.eye(6)
         dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
         target = self.arm_q() + dq
@@ -640,6 +665,17 @@ def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
     right way (and shorter) for large ones."""
     target = np.broadcast_to(target, current.shape)  # cross() would take a (3, 3)'s rows
     return 0.5 * np.cross(current, target, axis=1).sum(axis=2)
+
+
+def rotvec_matrix(v: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of rotation vectors (N, 3) rad (Rodrigues)."""
+    angle = np.linalg.norm(v, axis=1)
+    k = v / np.maximum(angle, 1e-12)[:, None]
+    skew = np.zeros((len(v), 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    skew = skew - skew.transpose(0, 2, 1)
+    sin, cos = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + sin * skew + (1.0 - cos) * skew @ skew
 
 
 def _yaw_rot(yaw: np.ndarray) -> np.ndarray:

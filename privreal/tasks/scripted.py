@@ -52,8 +52,9 @@ def toward(
     if target_rot is not None:
         r6 = obs[:, S["tcp_rot6"]].reshape(-1, 3, 2)
         current = np.concatenate([r6, np.cross(r6[:, :, 0], r6[:, :, 1])[:, :, None]], axis=2)
-        dw = rotation_error(current, target_rot)
-        action[:, 3:6] = np.clip(dw / control.rot_step_rad, -1.0, 1.0)
+        turn = rotation_error(current, target_rot) / control.rot_step_rad
+        peak = np.abs(turn).max(axis=1, keepdims=True)
+        action[:, 3:6] = turn / np.maximum(peak, 1.0)  # scaled, not clipped: keeps the axis
     return action
 
 
