@@ -1,0 +1,77 @@
+"""Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
+
+    python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3] [--episodes 96]
+
+Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
+starts: closed on the box, open around it (TCP within 3 cm of the grasp point) and open
+further off. Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some
+point, and the median closest TCP-to-box distance. One JSON object on stdout.
+"""
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from privreal.tasks.env import BoxEnv
+from privreal.train import checkpoint
+
+
+def probe(path: Path, stage: int, delta_r: float, episodes: int, seed: int) -> dict:
+    ckpt = checkpoint.load(path)
+    cfg = checkpoint.task_config_of(ckpt)
+    policy = checkpoint.policy_from_checkpoint(ckpt)
+    out = {}
+    for helped in (False, True):
+        pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=float(helped))
+        env = BoxEnv(cfg.replace(privileges=pc), episodes, seed=seed, help_starts=helped)
+        env.set_privileges(stage, delta_r, cfg.privileges.alpha_min, 0)
+        env.reset(np.arange(episodes))
+        box_y_axis = env._site_xmat[:, env._obj_site].reshape(-1, 3, 3)[:, :, 1]
+        grasp = env.object_pos() + (env.half_size[:, 1:2] - 0.025) * box_y_axis
+        grasp_offset = np.linalg.norm(env.tcp_pos() - grasp, axis=1)
+        if helped:
+            closed = env.finger_target == 0.0
+            near = ~closed & (grasp_offset < 0.03)
+            kinds = {"closed": closed, "open_near": near, "open_far": ~closed & ~near}
+        else:
+            kinds = {"ordinary": np.ones(episodes, dtype=bool)}
+        obs, _ = env.observe()
+        active = np.ones(episodes, dtype=bool)
+        success, lifted, closing = (np.zeros(episodes, dtype=bool) for _ in range(3))
+        closest = np.full(episodes, np.inf)
+        for _ in range(env.max_steps):
+            result = env.step(policy(obs))
+            obs = result.obs
+            success |= result.success & active
+            lifted |= (env.lowest_corner_z() > cfg.reward.lift_height_m) & active
+            closing |= (env.finger_target < 0.02) & active
+            gap = np.linalg.norm(env.object_pos() - env.tcp_pos(), axis=1)
+            closest = np.where(active, np.minimum(closest, gap), closest)
+            active &= ~(result.terminated | result.truncated)
+        for name, sel in kinds.items():
+            out[name] = {
+                "episodes": int(sel.sum()),
+                "success": float(success[sel].mean()) if sel.any() else None,
+                "lifted": float(lifted[sel].mean()) if sel.any() else None,
+                "closed_fingers": float(closing[sel].mean()) if sel.any() else None,
+                "median_closest_tcp_box_m": float(np.median(closest[sel])) if sel.any() else None,
+            }
+    return {"checkpoint": str(path), "stage": stage, "delta_r_m": delta_r, "kinds": out}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("--stage", type=int, default=1)
+    parser.add_argument("--delta-r", type=float, default=0.3)
+    parser.add_argument("--episodes", type=int, default=96)
+    parser.add_argument("--seed", type=int, default=5)
+    args = parser.parse_args()
+    print(json.dumps(probe(args.checkpoint, args.stage, args.delta_r, args.episodes, args.seed)))
+
+
+if __name__ == "__main__":
+    main()
