@@ -227,11 +227,15 @@ class BoxEnv:
         self._xfrc[ids] = 0.0
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self._hold_pose(ids)
+
+    def _hold_pose(self, ids: np.ndarray) -> None:
+        """After placing `ids`: the TCP target pose is where the TCP is, and it is at rest."""
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
         self.target_pos[ids] = self._site_xpos[ids, self._tcp_site]
         self.target_rot[ids] = self._site_xmat[ids, self._tcp_site].reshape(-1, 3, 3)
 
-    def _pregrasp_starts(self) -> dict[str, "StartPlace"]:
+    def _pregrasp_starts(self) -> dict[str, StartPlace]:
         """Start places -> their banks of pre-grasp starts, solved once by IK.
 
         place: "through" (the box around the pose centre, the lower finger below the table
@@ -268,7 +272,7 @@ class BoxEnv:
             targets = centre[:, None] + np.einsum("bij,bpj->bpi", rot, local)
             # The hand turns with the box at the grasp and back to the start's at its height.
             hand_yaw = yaw[:, None] * (1.0 - offsets[:, :, 2] / pc.pregrasp_approach_up_m[1])
-            q, valid = _side_grasp_qs(
+            q, reached, touches = _side_grasp_qs(
                 self.model,
                 targets.reshape(-1, 3),
                 hand_yaw.reshape(-1),
@@ -276,7 +280,12 @@ class BoxEnv:
                 self._vt_offset - [0.0, 0.0, delta_r],
                 cfg.control.ik_damping,
             )
-            q, (reached, touches) = q.reshape(nb, npose + 1, 7), valid.reshape(2, nb, npose + 1)
+            shape = (nb, npose + 1)
+            q, reached, touches = (
+                q.reshape(*shape, 7),
+                reached.reshape(shape),
+                touches.reshape(shape),
+            )
             valid = reached & ~touches
             valid[:, 0] = reached[:, 0]  # the grasp pose's open fingers touch the box
             keep = valid[:, 0] & (valid[:, 1:].sum(axis=1) > 0)  # a grasp and an open pose
@@ -414,9 +423,7 @@ class BoxEnv:
             self.goal[ids] = goal
         self.batch.set_const(ids)
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
-        self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
-        self.target_pos[ids] = self._site_xpos[ids, self._tcp_site]
-        self.target_rot[ids] = self._site_xmat[ids, self._tcp_site].reshape(-1, 3, 3)
+        self._hold_pose(ids)
 
     def physics_step(self, arm_targets: np.ndarray, finger_target: np.ndarray) -> None:
         """One physics step (no policy, no privileges) with joint targets (N, 7) rad and
@@ -720,10 +727,10 @@ def _side_grasp_qs(
     boxes: np.ndarray,
     virtual_table_pos: np.ndarray,
     damping: float,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arm joints (M, 7) rad with the TCP at `targets` (M, 3) m in a side grasp's orientation
-    turned by `hand_yaw` (M,) rad about z (approach -y, fingers closing along z), and (2, M)
-    bool: whether each was reached (2 mm, 1 deg), and whether the robot, fingers open,
+    turned by `hand_yaw` (M,) rad about z (approach -y, fingers closing along z), and (M,)
+    bools: whether each was reached (2 mm, 1 deg), and whether the robot, fingers open,
     touches the box lying at `boxes` (M, 3) (x m, y m, yaw rad) or the virtual table at
     `virtual_table_pos` (3,) m. Damped least squares from the start pose, all at once."""
     n = len(targets)
@@ -769,4 +776,4 @@ def _side_grasp_qs(
             if pair & obstacles and not bodies <= fixed:
                 touches[i] = True
                 break
-    return q, np.stack([reached, touches])
+    return q, reached, touches
