@@ -1,6 +1,6 @@
 """Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
 
-    python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3] [--episodes 96]
+    python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
 starts: closed on the box, open around it (TCP within 3 cm of the grasp point) and open
@@ -19,7 +19,10 @@ from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
 
 
-def probe(path: Path, stage: int, delta_r: float, episodes: int, seed: int) -> dict:
+def probe(
+    path: Path, stage: int, delta_r: float, alpha: float | None, episodes: int, seed: int
+) -> dict:
+    """alpha: the virtual force's scale in stage 2 (None: its floor)."""
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
     policy = checkpoint.policy_from_checkpoint(ckpt)
@@ -27,7 +30,7 @@ def probe(path: Path, stage: int, delta_r: float, episodes: int, seed: int) -> d
     for helped in (False, True):
         pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=float(helped))
         env = BoxEnv(cfg.replace(privileges=pc), episodes, seed=seed, help_starts=helped)
-        env.set_privileges(stage, delta_r, cfg.privileges.alpha_min, 0)
+        env.set_privileges(stage, delta_r, alpha or cfg.privileges.alpha_min, 0)
         env.reset(np.arange(episodes))
         box_y_axis = env._site_xmat[:, env._obj_site].reshape(-1, 3, 3)[:, :, 1]
         grasp = env.object_pos() + (env.half_size[:, 1:2] - 0.025) * box_y_axis
@@ -59,7 +62,13 @@ def probe(path: Path, stage: int, delta_r: float, episodes: int, seed: int) -> d
                 "closed_fingers": float(closing[sel].mean()) if sel.any() else None,
                 "median_closest_tcp_box_m": float(np.median(closest[sel])) if sel.any() else None,
             }
-    return {"checkpoint": str(path), "stage": stage, "delta_r_m": delta_r, "kinds": out}
+    return {
+        "checkpoint": str(path),
+        "stage": stage,
+        "delta_r_m": delta_r,
+        "alpha": alpha,
+        "kinds": out,
+    }
 
 
 def main() -> None:
@@ -67,10 +76,15 @@ def main() -> None:
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("--stage", type=int, default=1)
     parser.add_argument("--delta-r", type=float, default=0.3)
+    parser.add_argument("--alpha", type=float, default=None)
     parser.add_argument("--episodes", type=int, default=96)
     parser.add_argument("--seed", type=int, default=5)
     args = parser.parse_args()
-    print(json.dumps(probe(args.checkpoint, args.stage, args.delta_r, args.episodes, args.seed)))
+    print(
+        json.dumps(
+            probe(args.checkpoint, args.stage, args.delta_r, args.alpha, args.episodes, args.seed)
+        )
+    )
 
 
 if __name__ == "__main__":
