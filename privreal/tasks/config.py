@@ -23,7 +23,7 @@ RANDOMIZATION_LEVELS = ("none", "default", "strong")
 
 @dataclasses.dataclass(frozen=True)
 class ControlConfig:
-    """Action space: a TCP pose increment, reached by damped least squares IK.
+    """Action space: moves of a TCP target pose, tracked by damped least squares IK.
 
     Action layout (9,), each entry clipped to [-1, 1] by the env:
       [0:3] moves the TCP target position by a * pos_step_m this control step, world frame,

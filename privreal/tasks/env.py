@@ -687,9 +687,7 @@ def rotvec_matrix(v: np.ndarray) -> np.ndarray:
 
 def _yaw_rot(yaw: np.ndarray) -> np.ndarray:
     """Rotations about z, (n, 3, 3), for yaw angles (n,) rad."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    z, o = np.zeros_like(yaw), np.ones_like(yaw)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], 1)
+    return rotvec_matrix(np.column_stack([np.zeros_like(yaw), np.zeros_like(yaw), yaw]))
 
 
 def _pregrasp_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.ndarray:
