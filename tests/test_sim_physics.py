@@ -266,6 +266,40 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
     assert np.mean(successes) >= 0.75, successes
 
 
+def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_into_the_hand():
+    """Stage 2: some open starts wait at the edge grasp pose with the box set back along -y;
+    the force alone (hand still, +y at full scale) slides it into the fingers, up to the
+    grasp's depth. Stage 3 (no force) never starts that way."""
+    import dataclasses
+
+    cfg = task_config("push-grasp", randomization="none")
+    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
+    n = 48
+    env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
+    edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+    env.set_privileges(3, 0.0, 0.06, 0)
+    env.reset(np.arange(n))
+    assert np.all(env.object_pos()[:, 1] > edge_y - 0.1), "stage 3: every box at the edge"
+    env.set_privileges(2, 0.0, 0.85, 0)
+    env.reset(np.arange(n))
+    box0, tcp0 = env.object_pos().copy(), env.tcp_pos().copy()
+    setback = box0[:, 1] < edge_y - 0.06
+    assert setback.sum() > 8 and np.ptp(box0[setback, 1]) > 0.15
+    assert np.all(env.finger_target[setback] == 0.04)
+    action = np.zeros((n, 9))
+    action[:, 6], action[:, 8] = 1.0, 1.0  # open, force +y
+    for _ in range(40):
+        env.step(action)
+    box, tcp = env.object_pos()[setback], env.tcp_pos()[setback]
+    np.testing.assert_allclose(tcp, tcp0[setback], atol=0.01)  # the hand stayed
+    # Resting against the hand: 2.5 cm of box beyond the TCP along y, give or take the pads
+    # (a box that arrives fast may tip onto the lower finger: 1 of 19 here).
+    half_y = cfg.scene.box_size_m[1] / 2
+    resting = np.abs(box[:, 1] + half_y - tcp[:, 1] - 0.025) < 0.01
+    assert resting.mean() >= 0.8, box[:, 1]
+    assert np.all(box[:, 1] < edge_y), "its centre is still on the table"
+
+
 def test_pregrasp_boxes_lie_like_ordinary_starts_and_the_hand_turns_with_them():
     """The helped box is drawn like an ordinary start's; at the grasp point the TCP sits
     2.5 cm inside the box's +y end, the hand turned by the box's yaw."""

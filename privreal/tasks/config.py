@@ -140,6 +140,11 @@ class PrivilegeConfig:
     pregrasp_approach_back_m: tuple[float, float] = (-0.1, 0.1)
     pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.18)  # the start TCP's height
     pregrasp_approach_side_m: float = 0.08  # the ordinary start's box x range
+    # Stage 2 only: place "setback", the hand open at the edge place's grasp pose and the box
+    # set back along -y by U(setback) m (0.32: to the far side of an ordinary start), for
+    # the virtual force to push into the hand. Without it, stage 2 learned to push the box
+    # to the edge but kept the hand on top of it, pressing it down (docs/RESULTS.md).
+    pregrasp_setback_m: tuple[float, float] = (0.0, 0.32)
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

@@ -221,7 +221,7 @@ class BoxEnv:
         self.helped[ids] = False
         self.succeeded[ids] = False
         if self._pregrasp:
-            self._start_helped(ids, delta_r)
+            self._start_helped(ids, stage, delta_r)
         self._ctrl[ids, :7] = self._qpos[ids][:, self._arm_qadr]
         self._ctrl[ids, 7] = self.finger_target[ids]
         self._xfrc[ids] = 0.0
@@ -296,32 +296,40 @@ class BoxEnv:
             )
         return starts
 
-    def _start_helped(self, ids: np.ndarray, delta_r: float) -> None:
-        """Put a `pregrasp_start_fraction` of `ids` into a start place valid at delta_r
-        (uniform over places, then over the place's box poses); of those,
+    def _start_helped(self, ids: np.ndarray, stage: int, delta_r: float) -> None:
+        """Put a `pregrasp_start_fraction` of `ids` into a start place valid at this stage
+        and delta_r (uniform over places, then over the place's box poses); of those,
         `pregrasp_closed_fraction` at the grasp pose with the fingers touching the box and
-        commanded closed, the others open at one of the box pose's open-hand poses."""
+        commanded closed, the others open at one of the box pose's open-hand poses. Place
+        "setback" (stage 2 only, the virtual force can push): the edge place's grasp pose,
+        open, with the box set back along -y by U(`pregrasp_setback_m`)."""
         pc = self.cfg.privileges
         places = [
             p
             for p in self._pregrasp
             if p != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
         ]
+        if stage == 2 and "edge" in places:
+            places.append("setback")
         chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
         if not places or not len(chosen):
             return
         pick = self.rng.integers(len(places), size=len(chosen))
         for j, place in enumerate(places):
             sel = chosen[pick == j]
-            bank = self._pregrasp[place]
+            bank = self._pregrasp["edge" if place == "setback" else place]
             n = len(sel)
             box = self.rng.integers(len(bank.box_poses), size=n)
             closed = self.rng.uniform(size=n) < pc.pregrasp_closed_fraction
             open_q = np.array(
                 [bank.open_q[b][self.rng.integers(len(bank.open_q[b]))] for b in box]
             ).reshape(n, 7)
+            xy = bank.box_poses[box, :2]
+            if place == "setback":
+                closed[:], open_q = False, bank.grasp_q[box]
+                xy = xy - np.outer(self.rng.uniform(*pc.pregrasp_setback_m, size=n), [0, 1])
             q_arm = np.where(closed[:, None], bank.grasp_q[box], open_q)
-            self._set_poses(sel, q_arm, bank.box_poses[box, :2], bank.box_poses[box, 2])
+            self._set_poses(sel, q_arm, xy, bank.box_poses[box, 2])
             grip = sel[closed]
             q = self._qpos[grip]
             q[:, self._finger_qadr] = self.half_size[grip, 2:3]  # each finger on the box
