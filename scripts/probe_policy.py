@@ -3,9 +3,10 @@
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
-starts: closed on the box, open around it (TCP within 3 cm of the grasp point) and open
-further off. Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some
-point, and the median closest TCP-to-box distance. One JSON object on stdout.
+starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
+further off, and in stage 2 "setback" (the hand at the edge, the box set back). Per kind:
+success, box lifted (lowest corner 4 cm up), fingers closed at some point, and the median
+closest TCP-to-box distance. One JSON object on stdout.
 """
 
 import argparse
@@ -37,8 +38,15 @@ def probe(
         grasp_offset = np.linalg.norm(env.tcp_pos() - grasp, axis=1)
         if helped:
             closed = env.finger_target == 0.0
-            near = ~closed & (grasp_offset < 0.03)
-            kinds = {"closed": closed, "open_near": near, "open_far": ~closed & ~near}
+            edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+            setback = ~closed & (stage == 2) & (env.object_pos()[:, 1] < edge - 0.06)
+            near = ~closed & ~setback & (grasp_offset < 0.03)
+            kinds = {
+                "closed": closed,
+                "open_near": near,
+                "open_far": ~closed & ~near & ~setback,
+                "setback": setback,
+            }
         else:
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}
         obs, _ = env.observe()
