@@ -1,6 +1,7 @@
-"""Six frames of the first successful ordinary-start episode, deterministic, in stage 1.
+"""Six frames of the first successful ordinary-start episode, deterministic, in one stage.
 
-    MUJOCO_GL=egl python scripts/filmstrip.py CHECKPOINT OUT.png [--delta-r 0.2]
+    MUJOCO_GL=egl python scripts/filmstrip.py CHECKPOINT OUT.png [--stage 1 --delta-r 0.2]
+        [--alpha A]
 
 Runs 8 ordinary starts (seed 21) and draws the first success's frames from its start to
 0.4 s after its first success, evenly spaced, brightened. Prints the successes.
@@ -22,14 +23,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint")
     parser.add_argument("out")
+    parser.add_argument("--stage", type=int, default=1)
     parser.add_argument("--delta-r", type=float, default=0.2)
+    parser.add_argument("--alpha", type=float, default=None, help="stage 2's (default: floor)")
     args = parser.parse_args()
     ckpt = checkpoint.load(args.checkpoint)
     cfg, policy = checkpoint.task_config_of(ckpt), checkpoint.policy_from_checkpoint(ckpt)
     cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=0.0))
     n = 8
     env = BoxEnv(cfg, n, seed=21)
-    env.set_privileges(1, args.delta_r, cfg.privileges.alpha_min, 0)
+    env.set_privileges(args.stage, args.delta_r, args.alpha or cfg.privileges.alpha_min, 0)
     env.reset(np.arange(n))
     obs, _ = env.observe()
     states, first = [], np.full(n, -1)
