@@ -1,14 +1,15 @@
 """Learning curves from metrics.csv files, stage switches marked; writes one PNG.
 
 Usage: python scripts/plot_training.py OUT.png LABEL=runs/x/metrics.csv [LABEL=...]
+           [--from-m 16.5]  (only env steps from 16.5 million on: a closer look at a stage)
 Panels against env steps: no-privilege eval success, training success (ordinary starts,
 with the episode's privileges), success from pre-grasp starts, mean episode return,
 curriculum progress (stage + alpha/alpha_start, Delta_R), gate-open fraction; dotted lines
 where the curriculum changed. Noisy per-iteration series are smoothed over 20 iterations.
 """
 
+import argparse
 import csv
-import sys
 
 import matplotlib
 
@@ -22,7 +23,7 @@ def read(path: str) -> dict[str, list[float]]:
     return {k: [float(r[k]) for r in rows] for k in rows[0]} if rows else {}
 
 
-def main(out: str, runs: list[str]) -> None:
+def main(out: str, runs: list[str], from_m: float) -> None:
     panels = [
         ("eval_success_rate", "success, no privileges"),
         ("success_rate", "success (training)"),
@@ -35,7 +36,10 @@ def main(out: str, runs: list[str]) -> None:
     for spec in runs:
         label, path = spec.split("=", 1)
         m = read(path)
-        if not m:
+        if m:
+            keep = [i for i, s in enumerate(m["env_steps"]) if s >= from_m * 1e6]
+            m = {k: [v[i] for i in keep] for k, v in m.items()}
+        if not m or not m["env_steps"]:
             continue
         steps = [s / 1e6 for s in m["env_steps"]]
         switches = [
@@ -68,4 +72,9 @@ def main(out: str, runs: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2:])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out")
+    parser.add_argument("runs", nargs="+", metavar="LABEL=METRICS.csv")
+    parser.add_argument("--from-m", type=float, default=0.0, help="first env step, millions")
+    args = parser.parse_args()
+    main(args.out, args.runs, args.from_m)

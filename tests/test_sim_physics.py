@@ -326,6 +326,24 @@ def test_pregrasp_boxes_lie_like_ordinary_starts_and_the_hand_turns_with_them():
     np.testing.assert_allclose(tcp_x[closed, 1], np.sin(yaw[closed]), atol=0.02)
 
 
+@pytest.mark.parametrize(("stage", "delta_r", "alpha"), [(1, 0.3, 0.85), (2, 0.0, 0.5)])
+def test_the_first_episodes_run_under_the_curriculum_state(stage, delta_r, alpha):
+    """A fresh or resumed run's first episodes get the curriculum's privileges, not the
+    env's construction default (stage 3), and count for it."""
+    from privreal.curriculum import Curriculum, CurriculumState
+    from privreal.train.vecenv import PrivilegedVecEnv
+
+    cfg = task_config("push-grasp", randomization="none")
+    state = CurriculumState(stage=stage, delta_r=delta_r, alpha=alpha, version=4)
+    env = BoxEnv(cfg, 3, seed=0, nthread=1)
+    PrivilegedVecEnv(env, Curriculum("full", cfg.privileges, state))
+    assert np.all(env.stage == stage) and np.all(env.version == 4)
+    np.testing.assert_allclose(env.alpha, alpha)
+    table_top = env.model.geom("table").pos[2] + env.model.geom("table").size[2]
+    vt_top = env._mocap[:, 0, 2] + env.model.geom("virtual_table").size[2]
+    np.testing.assert_allclose(vt_top, table_top - delta_r, atol=1e-9)
+
+
 def test_pregrasp_episodes_never_reach_the_curriculum():
     import types
 

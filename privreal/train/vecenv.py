@@ -22,6 +22,7 @@ class PrivilegedVecEnv(VecEnv):
         self.cfg = env.cfg.to_dict()
         self.episode_length_buf = torch.zeros(env.num_envs, dtype=torch.long)
         self.apply_curriculum()
+        env.reset(np.arange(env.num_envs))  # the first episodes too run under the curriculum
         self._obs = self._tensordict(*env.observe())
         self._returns = np.zeros(self.num_envs)  # running return of each env's episode
         self.reset_stats()
