@@ -4,7 +4,8 @@
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
 starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
-further off, and in stage 2 "setback" (the hand at the edge, the box set back). Per kind:
+further off, in stage 2 "setback" (the hand at the edge, the box set back), and in stages 2
+and 3 "push" (the hand pointing down behind the box's -y face). Per kind:
 success, box lifted (lowest corner 4 cm up), fingers closed at some point, and the median
 closest TCP-to-box distance. One JSON object on stdout.
 """
@@ -39,13 +40,16 @@ def probe(
         if helped:
             closed = env.finger_target == 0.0
             edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-            setback = ~closed & (stage == 2) & (env.object_pos()[:, 1] < edge - 0.06)
-            near = ~closed & ~setback & (grasp_offset < 0.03)
+            behind = np.sum((env.tcp_pos() - env.object_pos()) * box_y_axis, axis=1)
+            push = ~closed & (behind < -(env.half_size[:, 1] + 0.045))
+            setback = ~closed & ~push & (stage == 2) & (env.object_pos()[:, 1] < edge - 0.06)
+            near = ~closed & ~setback & ~push & (grasp_offset < 0.03)
             kinds = {
                 "closed": closed,
                 "open_near": near,
-                "open_far": ~closed & ~near & ~setback,
+                "open_far": ~closed & ~near & ~setback & ~push,
                 "setback": setback,
+                "push": push,
             }
         else:
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}

@@ -228,16 +228,33 @@ def _into_grasp(env: BoxEnv, step=None) -> bool:
     return _drive(env, [*moves, *lift], step)
 
 
+def _box_frame(env: BoxEnv, points: np.ndarray) -> np.ndarray:
+    """World points (N, 3) m in each env's box frame (x along the box, y out of its +y end)."""
+    o = env._obj_qadr
+    yaw = 2 * np.arctan2(env._qpos[:, o + 6], env._qpos[:, o + 3])
+    d = points - env.object_pos()
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], axis=1)
+
+
+def _is_push_start(env: BoxEnv) -> np.ndarray:
+    """(N,) bools: the TCP behind the box's -y face (a "push" start), not around its +y end."""
+    return _box_frame(env, env.tcp_pos())[:, 1] < -(env.half_size[:, 1] + 0.045)
+
+
 @pytest.mark.parametrize(
     ("stage", "delta_r", "places"),
     [(1, 0.3, {"through", "edge"}), (1, 0.1, {"through", "edge"}), (3, 0.0, {"edge"})],
 )
 def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delta_r, places):
     seen, successes = set(), []
-    for seed in range(40):  # every start is checked; the first 12 are driven
+    for seed in range(40):  # every grasp start is checked; the first 12 are driven
         venv = _helped_env(stage, delta_r, seed)
         env = venv.env
         assert env.helped[0]
+        if _is_push_start(env)[0]:  # stage 3's other place: test_push_starts_...
+            assert stage >= 2
+            continue
         tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
         closed = env.finger_target[0] == 0.0
         seen.add(("edge" if box[1] > 0.2 else "through", closed))
@@ -250,7 +267,11 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
             assert abs(offset[0]) < 0.08 * offset[2] / 0.18 + 5e-3
             assert env.finger_target[0] == 0.04
             assert np.allclose(env.finger_q()[0], 0.04, atol=1e-6)
-        if seed >= 12:
+            # Turned toward pointing down by at most 90 deg x its share of the start height.
+            approach = env._site_xmat[0, env._tcp_site].reshape(3, 3)[:, 2]
+            turn = np.arcsin(np.clip(-approach[2], -1.0, 1.0))
+            assert -0.02 < turn < np.pi / 2 * offset[2] / 0.18 + 0.02
+        if len(successes) >= 12:
             continue
         table_force = []
 
@@ -259,11 +280,60 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
             table_force.append(result.robot_table_force[0])
             return result
 
-        successes.append(_into_grasp(env, step))
-        assert max(table_force[:5]) < 1.0, "the start pose touches no table"
+        successes.append(_into_grasp(env, step))  # the script turns the hand back
+        assert max(table_force[:2]) < 1.0, "the start pose touches no table"
     assert seen == {(place, closed) for place in places for closed in (False, True)}
     # A fixed script (move in, close, lift to the goal) from each start: most succeed.
-    assert np.mean(successes) >= 0.75, successes
+    assert len(successes) >= 8 and np.mean(successes) >= 0.75, successes
+
+
+def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_real_table():
+    """Stages 2 and 3, not 1: some open starts point down (the fingers along the box's y)
+    behind its -y face. In stage 3 (no force) lowering the hand to the box's mid-height and
+    moving it 20 cm along the box's +y pushes the box without touching the table."""
+    import dataclasses
+
+    cfg = task_config("push-grasp")
+    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
+    n = 48
+    env = BoxEnv(cfg, n, seed=2, nthread=1, help_starts=True)
+    env.set_privileges(1, 0.3, 0.85, 0)
+    env.reset(np.arange(n))
+    assert not _is_push_start(env).any(), "stage 1: the relaxed table lets the hand push"
+    env.set_privileges(3, 0.0, 0.06, 0)
+    env.reset(np.arange(n))
+    push = _is_push_start(env)
+    assert 8 < push.sum() < n, "stage 3: push and edge starts"
+    assert np.all(env.finger_target[push] == 0.04)
+    local = _box_frame(env, env.tcp_pos())[push]
+    half_y = env.half_size[push, 1]
+    assert np.all((local[:, 1] < -half_y - 0.049) & (local[:, 1] > -half_y - 0.101))
+    assert np.all(np.abs(local[:, 0]) < 0.031) and np.all(
+        (local[:, 2] > -1e-3) & (local[:, 2] < 0.121)
+    )
+    rot = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[push]
+    np.testing.assert_allclose(rot[:, 2, 2], -1.0, atol=0.01)  # pointing down
+    o = env._obj_qadr
+    yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])
+    along = np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=1)
+    np.testing.assert_allclose(np.abs(np.sum(rot[:, :, 1] * along, axis=1)), 1.0, atol=0.01)
+
+    box0, tcp0 = env.object_pos()[push].copy(), env.tcp_pos()[push].copy()
+    low = np.column_stack([tcp0[:, :2], box0[:, 2]])
+    waypoints = [(low, 25), (low + 0.2 * along, 45)]
+    obs, _ = env.observe()
+    table_force = []
+    for target, steps in waypoints:
+        for _ in range(steps):
+            action = np.zeros((n, 9))
+            action[push, :6] = toward(obs[push], target, rot)
+            action[:, 6] = 1.0
+            result = env.step(action)
+            obs = result.obs
+            table_force.append(result.robot_table_force[push])
+    moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
+    assert np.mean(moved > 0.1) >= 0.8, moved
+    assert np.max(table_force) < 1.0
 
 
 def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_into_the_hand():
@@ -279,11 +349,12 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))
-    assert np.all(env.object_pos()[:, 1] > edge_y - 0.1), "stage 3: every box at the edge"
+    at_edge = env.object_pos()[:, 1] > edge_y - 0.1
+    assert np.all(at_edge | _is_push_start(env)), "stage 3: no box set back"
     env.set_privileges(2, 0.0, 0.85, 0)
     env.reset(np.arange(n))
     box0, tcp0 = env.object_pos().copy(), env.tcp_pos().copy()
-    setback = box0[:, 1] < edge_y - 0.06
+    setback = (box0[:, 1] < edge_y - 0.06) & ~_is_push_start(env)
     assert setback.sum() > 8 and np.ptp(box0[setback, 1]) > 0.15
     assert np.all(env.finger_target[setback] == 0.04)
     action = np.zeros((n, 9))

@@ -145,6 +145,18 @@ class PrivilegeConfig:
     # the virtual force to push into the hand. Without it, stage 2 learned to push the box
     # to the edge but kept the hand on top of it, pressing it down (docs/RESULTS.md).
     pregrasp_setback_m: tuple[float, float] = (0.0, 0.32)
+    # Stages 2 and 3, both tasks: place "push", the box drawn like an ordinary start's and the
+    # open hand pointing down (fingers along the box's y) behind its -y face, back by
+    # U(push_back) m from the face, sideways by up to push_side m, up by U(push_up) m from
+    # mid-height. Turned for the side grasp the hand is 20 cm tall around the TCP and cannot
+    # push a 6 cm box over the real table; pointing down it can (docs/RESULTS.md).
+    pregrasp_push_back_m: tuple[float, float] = (0.05, 0.1)
+    pregrasp_push_side_m: float = 0.03
+    pregrasp_push_up_m: tuple[float, float] = (0.0, 0.12)
+    # The edge place's approach poses turn toward pointing down by up to this angle about the
+    # box's x axis, rad, in proportion to their height (none at the grasp's, all of it at the
+    # start's): the way back from a push to the side grasp.
+    pregrasp_approach_turn_rad: float = math.pi / 2
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 
@@ -199,7 +211,9 @@ class TaskConfig:
     privileges: PrivilegeConfig = PrivilegeConfig()
     randomization: RandomizationConfig = RandomizationConfig()
     goal: GoalConfig = GoalConfig()
-    episode_length_s: float = 10.0
+    # Push (about 0.25 m), turn back over the box, grasp and lift: a scripted sequence takes
+    # about 270 control steps at the hand's 0.16 m/s (docs/RESULTS.md).
+    episode_length_s: float = 15.0
 
     @property
     def control_dt(self) -> float:

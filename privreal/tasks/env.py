@@ -33,8 +33,9 @@ OBS_LAYOUT = (  # name, size: the policy observation, in order
     ("last_action", 9),
 )
 CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1), ("stage", 3))
-# TCP orientations (columns in world): the start pose's, approaching along -z with the
-# fingers along x; a side grasp's, approaching along -y with the fingers along z.
+# TCP orientations (columns in world): pointing down with the fingers along x; a side
+# grasp's (the start pose's), approaching along -y with the fingers along z; a push's,
+# the side grasp turned 90 deg about x: pointing down with the fingers along y.
 TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
@@ -45,10 +46,11 @@ PREGRASP_POSES = 32  # open-hand candidate poses per box pose, solved once by IK
 @dataclasses.dataclass(frozen=True)
 class StartPlace:
     """Pre-grasp starts at one place: per box pose b, the box (B, 3) (x m, y m, yaw rad),
-    the grasp pose's arm joints (B, 7) rad and the valid open-hand poses (n_b, 7) rad."""
+    the grasp pose's arm joints (B, 7) rad (None at "push": no grasp there) and the valid
+    open-hand poses (n_b, 7) rad."""
 
     box_poses: np.ndarray
-    grasp_q: np.ndarray
+    grasp_q: np.ndarray | None
     open_q: list[np.ndarray]
 
 
@@ -239,60 +241,76 @@ class BoxEnv:
         """Start places -> their banks of pre-grasp starts, solved once by IK.
 
         place: "through" (the box around the pose centre, the lower finger below the table
-        top) or "edge" (the box overhanging the +y table edge). Per place,
-        PREGRASP_BOX_POSES box poses drawn like an ordinary start's (x, y, yaw; at the edge
-        only x, yaw at half the range), each with PREGRASP_POSES open-hand candidates around
-        a side grasp of the box's +y end (`PrivilegeConfig`), the unreachable ones and the
-        ones touching the box or the (virtual) table dropped."""
+        top), "edge" (the box overhanging the +y table edge) or "push" (the box around the
+        pose centre, the hand pointing down behind it). Per place, PREGRASP_BOX_POSES box
+        poses drawn like an ordinary start's (x, y, yaw; at the edge only x, yaw at half the
+        range), each with PREGRASP_POSES open-hand candidates (`PrivilegeConfig`): around a
+        side grasp of the box's +y end, or behind its -y face at "push"; the unreachable
+        ones and the ones touching the box or the (virtual) table dropped."""
         cfg, pc = self.cfg, self.cfg.privileges
         r, k = cfg.randomization, cfg.randomization.scale()
         cx, cy, _ = r.object_pose_center
         half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
         rng = np.random.default_rng(0)  # the same bank for every seed
         nb, npose = PREGRASP_BOX_POSES, PREGRASP_POSES
-        places = {"through": pc.pregrasp_through_min_delta_r_m}
+        places = {"through": pc.pregrasp_through_min_delta_r_m, "push": 0.0}
         if not cfg.scene.walls:  # walls keep the box from overhanging
             places["edge"] = 0.0
         starts = {}
         for place, delta_r in places.items():
             u = lambda half, shape=(): rng.uniform(-half, half, size=(nb, *shape))  # noqa: E731
-            if place == "through":
-                xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
-                yaw = u(r.object_yaw_rad * k)
-            else:
+            if place == "edge":
                 yaw = u(r.object_yaw_rad * k / 2)
                 edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
                 y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
                 xy = np.stack([cx + u(r.object_xy_m * k), y], axis=1)
+            else:
+                xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
+                yaw = u(r.object_yaw_rad * k)
             boxes = np.column_stack([xy, yaw])
-            offsets = _pregrasp_offsets(pc, rng, nb, npose)  # (nb, npose + 1, 3), grasp first
-            local = offsets + [0.0, half_y - 0.025, 0.0]  # 2.5 cm deep, at mid-height
+            if place == "push":  # from the -y face's centre; no grasp pose
+                offsets = _push_offsets(pc, rng, nb, npose)
+                local = offsets + [0.0, -half_y, 0.0]
+                hand_yaw = np.repeat(yaw[:, None], npose, axis=1)
+                turn = np.full((nb, npose), np.pi / 2)
+            else:  # from the grasp point, 2.5 cm deep; the grasp pose first
+                offsets = _pregrasp_offsets(pc, rng, nb, npose)
+                local = offsets + [0.0, half_y - 0.025, 0.0]
+                # The hand turns with the box at the grasp and back to the start's at its
+                # height, and toward pointing down by up to the approach turn there.
+                height = offsets[:, :, 2] / pc.pregrasp_approach_up_m[1]
+                hand_yaw = yaw[:, None] * (1.0 - height)
+                turn = pc.pregrasp_approach_turn_rad * height * rng.uniform(size=height.shape)
             rot = _yaw_rot(yaw)  # (nb, 3, 3)
             centre = np.column_stack([xy, np.full(nb, TABLE_TOP_Z + half_z)])
             targets = centre[:, None] + np.einsum("bij,bpj->bpi", rot, local)
-            # The hand turns with the box at the grasp and back to the start's at its height.
-            hand_yaw = yaw[:, None] * (1.0 - offsets[:, :, 2] / pc.pregrasp_approach_up_m[1])
-            q, reached, touches = _side_grasp_qs(
+            hand_rots = _yaw_rot(hand_yaw.reshape(-1)) @ _x_rot(turn.reshape(-1)) @ SIDE_GRASP_ROT
+            shape = offsets.shape[:2]
+            q, reached, touches = _start_qs(
                 self.model,
                 targets.reshape(-1, 3),
-                hand_yaw.reshape(-1),
-                np.repeat(boxes, npose + 1, axis=0),
+                hand_rots,
+                np.repeat(boxes, shape[1], axis=0),
                 self._vt_offset - [0.0, 0.0, delta_r],
                 cfg.control.ik_damping,
             )
-            shape = (nb, npose + 1)
             q, reached, touches = (
                 q.reshape(*shape, 7),
                 reached.reshape(shape),
                 touches.reshape(shape),
             )
             valid = reached & ~touches
-            valid[:, 0] = reached[:, 0]  # the grasp pose's open fingers touch the box
-            keep = valid[:, 0] & (valid[:, 1:].sum(axis=1) > 0)  # a grasp and an open pose
+            if place == "push":
+                keep = valid.any(axis=1)
+                grasp_q, open_q, open_valid = None, q, valid
+            else:
+                valid[:, 0] = reached[:, 0]  # the grasp pose's open fingers touch the box
+                keep = valid[:, 0] & (valid[:, 1:].sum(axis=1) > 0)  # a grasp and an open pose
+                grasp_q, open_q, open_valid = q[keep, 0], q[:, 1:], valid[:, 1:]
             starts[place] = StartPlace(
                 box_poses=boxes[keep],
-                grasp_q=q[keep, 0],
-                open_q=[q[b, 1:][valid[b, 1:]] for b in np.flatnonzero(keep)],
+                grasp_q=grasp_q,
+                open_q=[open_q[b][open_valid[b]] for b in np.flatnonzero(keep)],
             )
         return starts
 
@@ -301,13 +319,15 @@ class BoxEnv:
         and delta_r (uniform over places, then over the place's box poses); of those,
         `pregrasp_closed_fraction` at the grasp pose with the fingers touching the box and
         commanded closed, the others open at one of the box pose's open-hand poses. Place
-        "setback" (stage 2 only, the virtual force can push): the edge place's grasp pose,
-        open, with the box set back along -y by U(`pregrasp_setback_m`)."""
+        "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
+        only, the virtual force can push): the edge place's grasp pose, open, with the box
+        set back along -y by U(`pregrasp_setback_m`)."""
         pc = self.cfg.privileges
         places = [
             p
             for p in self._pregrasp
-            if p != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m
+            if (p != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m)
+            and (p != "push" or stage >= 2)
         ]
         if stage == 2 and "edge" in places:
             places.append("setback")
@@ -328,7 +348,11 @@ class BoxEnv:
             if place == "setback":
                 closed[:], open_q = False, bank.grasp_q[box]
                 xy = xy - np.outer(self.rng.uniform(*pc.pregrasp_setback_m, size=n), [0, 1])
-            q_arm = np.where(closed[:, None], bank.grasp_q[box], open_q)
+            if bank.grasp_q is None:
+                closed[:] = False
+                q_arm = open_q
+            else:
+                q_arm = np.where(closed[:, None], bank.grasp_q[box], open_q)
             self._set_poses(sel, q_arm, xy, bank.box_poses[box, 2])
             grip = sel[closed]
             q = self._qpos[grip]
@@ -698,6 +722,24 @@ def _yaw_rot(yaw: np.ndarray) -> np.ndarray:
     return rotvec_matrix(np.column_stack([np.zeros_like(yaw), np.zeros_like(yaw), yaw]))
 
 
+def _x_rot(angle: np.ndarray) -> np.ndarray:
+    """Rotations about x, (n, 3, 3), for angles (n,) rad."""
+    return rotvec_matrix(np.column_stack([angle, np.zeros_like(angle), np.zeros_like(angle)]))
+
+
+def _push_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.ndarray:
+    """TCP offsets (nb, npose, 3) m from the centre of the box's -y face at mid-height, in
+    the box's frame: sideways U(+-push_side), back U(push_back), up U(push_up)."""
+    return np.stack(
+        [
+            rng.uniform(-pc.pregrasp_push_side_m, pc.pregrasp_push_side_m, size=(nb, npose)),
+            -rng.uniform(*pc.pregrasp_push_back_m, size=(nb, npose)),
+            rng.uniform(*pc.pregrasp_push_up_m, size=(nb, npose)),
+        ],
+        axis=-1,
+    )
+
+
 def _pregrasp_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.ndarray:
     """TCP offsets (nb, npose + 1, 3) m from the grasp point, in the box frame (x along the
     box, y out of its +y end, z up): the grasp point itself, then npose open-hand candidates,
@@ -726,17 +768,17 @@ def _pregrasp_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.n
     return np.concatenate([np.zeros((nb, 1, 3)), at, approach], axis=1)
 
 
-def _side_grasp_qs(
+def _start_qs(
     model: mujoco.MjModel,
     targets: np.ndarray,
-    hand_yaw: np.ndarray,
+    rots: np.ndarray,
     boxes: np.ndarray,
     virtual_table_pos: np.ndarray,
     damping: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Arm joints (M, 7) rad with the TCP at `targets` (M, 3) m in a side grasp's orientation
-    turned by `hand_yaw` (M,) rad about z (approach -y, fingers closing along z), and (M,)
-    bools: whether each was reached (2 mm, 1 deg), and whether the robot, fingers open,
+    """Arm joints (M, 7) rad with the TCP at `targets` (M, 3) m in the orientations `rots`
+    (M, 3, 3) (columns in world), and (M,) bools: whether each was reached (2 mm, 1 deg),
+    and whether the robot, fingers open,
     touches the box lying at `boxes` (M, 3) (x m, y m, yaw rad) or the virtual table at
     `virtual_table_pos` (3,) m. Damped least squares from the start pose, all at once."""
     n = len(targets)
@@ -748,7 +790,6 @@ def _side_grasp_qs(
     )
     batch.reset(keyframe=np.zeros(n, dtype=int), stage=mujoco.mjtStage.mjSTAGE_NONE)
     tcp = model.site("tcp").id
-    rots = _yaw_rot(hand_yaw) @ SIDE_GRASP_ROT
     lo, hi = model.jnt_range[:7, 0], model.jnt_range[:7, 1]
     for _ in range(60):
         batch.forward(stage=mujoco.mjtStage.mjSTAGE_POS)
