@@ -153,9 +153,9 @@ class PrivilegeConfig:
     pregrasp_push_back_m: tuple[float, float] = (0.05, 0.1)
     pregrasp_push_side_m: float = 0.03
     pregrasp_push_up_m: tuple[float, float] = (0.0, 0.12)
-    # The edge place's approach poses turn toward pointing down by up to this angle about the
-    # box's x axis, rad, in proportion to their height (none at the grasp's, all of it at the
-    # start's): the way back from a push to the side grasp.
+    # The open poses around the side grasp ("through", "edge") turn toward pointing down by
+    # U(0, 1) x this angle about the box's x axis x their share of the start height (none at
+    # the grasp's), rad: the way back from a push to the side grasp.
     pregrasp_approach_turn_rad: float = math.pi / 2
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
@@ -211,8 +211,9 @@ class TaskConfig:
     privileges: PrivilegeConfig = PrivilegeConfig()
     randomization: RandomizationConfig = RandomizationConfig()
     goal: GoalConfig = GoalConfig()
-    # Push (about 0.25 m), turn back over the box, grasp and lift: a scripted sequence takes
-    # about 270 control steps at the hand's 0.16 m/s (docs/RESULTS.md).
+    # Push (about 0.25 m), turn back over the box, grasp and lift: the scripted sequence
+    # (scripts/scripted_push_turn_grasp.py) used 310-314 control steps (12.4-12.6 s) where it
+    # succeeded, at the hand's 0.16 m/s; 10 s left no room for it (docs/RESULTS.md).
     episode_length_s: float = 15.0
 
     @property
