@@ -94,7 +94,7 @@ def test_virtual_force_moves_object_in_x_only_when_gate_open():
 
 
 def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():
-    # alpha = 0.06 admits 6 cm; the hand starts about 12 cm from the box centre.
+    # alpha = 0.06 admits 1.8 cm; the hand starts about 18 cm from the box centre.
     for stage, alpha in ((2, 0.06), (3, 0.85), (1, 0.85)):
         env = make_env(stage=stage, delta_r=0.0 if stage > 1 else 0.3, alpha=alpha)
         moved = _push(env, (1.0, 1.0))

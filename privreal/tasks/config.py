@@ -96,11 +96,16 @@ class PrivilegeConfig:
     """The two privileges and the curriculum that removes them (paper's Algorithm 1).
 
     The gate B(x) is open iff ||p_obj - p_tcp|| < delta_p_m * alpha and
-    ||v_obj - v_tcp|| < delta_v_mps * alpha. The paper gives 10 and 5 without units; read as
-    metres the gate never closes on a tabletop, so the defaults are chosen such that at
-    alpha = 0.85 the gate is open over the whole workspace (0.85 m, 1.7 m/s) and at the floor
-    alpha = 0.06 it admits only a hand touching the box (6 cm) moving with it (12 cm/s).
-    The force scales with alpha too, so its role shrinks by x14 before stage 3 removes it.
+    ||v_obj - v_tcp|| < delta_v_mps * alpha. The paper gives 10 and 5 without units. With
+    delta_p = 1 m the gate stayed open over the whole workspace down to alpha 0.1, and stage 2
+    learned to wait at the grasp side while the force alone pushed the box; from alpha ~0.5
+    the force no longer moved most boxes, and the hand had never learned to push
+    (docs/RESULTS.md). With 0.3 m the gate binds from the start of stage 2: at alpha 0.85 it
+    admits the start pose (TCP 18 cm from the box's centre, 25.5 cm), at 0.45 only a hand
+    within 13.5 cm (beside the box, or behind it pushing), from about 0.2 not even a hand
+    pushing behind the -y face (about 6 cm), and at the floor 0.06 only a hand 1.8 cm from the
+    centre. The velocity term (2 m/s x alpha) keeps the hand moving with the box. The force
+    scales with alpha too, so its role shrinks by x14 before stage 3 removes it.
     """
 
     delta_r_start_m: float = 0.3
@@ -108,7 +113,7 @@ class PrivilegeConfig:
     alpha_start: float = 0.85
     alpha_decay: float = 0.9
     alpha_min: float = 0.06
-    delta_p_m: float = 1.0
+    delta_p_m: float = 0.3
     delta_v_mps: float = 2.0
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
