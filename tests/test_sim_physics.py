@@ -336,6 +336,40 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     assert np.max(table_force) < 1.0
 
 
+@pytest.mark.parametrize("forced", [False, True])
+def test_push_starts_get_the_virtual_force_only_if_configured(forced):
+    """Stage 2, alpha 0.85 (gate radius 25.5 cm): the hand held behind the box, the force
+    commanded along +y at full. By default push starts run in stage 3's physics: the gate
+    never opens and the box stays; with `pregrasp_push_forced` the force slides it."""
+    import dataclasses
+
+    cfg = task_config("push-grasp")
+    privileges = dataclasses.replace(
+        cfg.privileges, pregrasp_start_fraction=1.0, pregrasp_push_forced=forced
+    )
+    n = 48
+    env = BoxEnv(cfg.replace(privileges=privileges), n, seed=2, nthread=1, help_starts=True)
+    env.set_privileges(2, 0.0, 0.85, 0)
+    env.reset(np.arange(n))
+    push = _is_push_start(env)
+    assert push.sum() > 8
+    box0 = env.object_pos().copy()
+    gate_seen = np.zeros(n, dtype=bool)
+    for _ in range(10):
+        action = np.zeros((n, 9))
+        action[:, 6] = 1.0
+        action[:, 8] = 1.0  # 0.85 * 6 N = 5.1 N along +y, above sliding friction (<= 5 N)
+        env.step(action)
+        gate_seen |= env.gate
+    moved_y = env.object_pos()[:, 1] - box0[:, 1]
+    if forced:
+        assert gate_seen[push].mean() > 0.8
+        assert np.mean(moved_y[push] > 0.01) > 0.5, moved_y[push]
+    else:
+        assert not gate_seen[push].any()
+        assert np.all(np.abs(moved_y[push]) < 2e-3), moved_y[push]
+
+
 def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_into_the_hand():
     """Stage 2: some open starts wait at the edge grasp pose with the box set back along -y;
     the force alone (hand still, +y at full scale) slides it into the fingers, up to the

@@ -158,6 +158,11 @@ class PrivilegeConfig:
     pregrasp_push_back_m: tuple[float, float] = (0.05, 0.1)
     pregrasp_push_side_m: float = 0.03
     pregrasp_push_up_m: tuple[float, float] = (0.0, 0.12)
+    # Whether push starts get the virtual force in stage 2. Off: they run in stage 3's physics
+    # at every stage, the one place where stage 2 asks for the hand's own push. With the
+    # force on, stage 2 learned to rise from them over the box and let the force push it to
+    # the waiting hand (docs/RESULTS.md).
+    pregrasp_push_forced: bool = False
     # The open poses around the side grasp ("through", "edge") turn toward pointing down by
     # U(0, 1) x this angle about the box's x axis x their share of the start height (none at
     # the grasp's), rad: the way back from a push to the side grasp.

@@ -171,6 +171,7 @@ class BoxEnv:
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
+        self.unforced = np.zeros(n, dtype=bool)  # no virtual force at any stage (push starts)
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         self._pregrasp = (
             self._pregrasp_starts()
@@ -193,7 +194,8 @@ class BoxEnv:
         self._next = (stage, delta_r, alpha, version)
 
     def _force_active(self) -> np.ndarray:
-        return (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
+        stage_allows = (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
+        return stage_allows & ~self.unforced
 
     # ----------------------------------------------------------------- reset
     def reset(self, ids: np.ndarray) -> None:
@@ -221,6 +223,7 @@ class BoxEnv:
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
         self.helped[ids] = False
+        self.unforced[ids] = False
         self.succeeded[ids] = False
         if self._pregrasp:
             self._start_helped(ids, stage, delta_r)
@@ -319,7 +322,8 @@ class BoxEnv:
         and delta_r (uniform over places, then over the place's box poses); of those,
         `pregrasp_closed_fraction` at the grasp pose with the fingers touching the box and
         commanded closed, the others open at one of the box pose's open-hand poses. Place
-        "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
+        "push" (stages 2 and 3: the hand must push) starts open and, unless
+        `pregrasp_push_forced`, never gets the virtual force. Place "setback" (stage 2
         only, the virtual force can push): the edge place's grasp pose, open, with the box
         set back along -y by U(`pregrasp_setback_m`)."""
         pc = self.cfg.privileges
@@ -360,6 +364,7 @@ class BoxEnv:
             self._qpos[grip] = q
             self.finger_target[grip] = 0.0  # as after a close command: squeezing
             self.helped[sel] = True
+            self.unforced[sel] = place == "push" and not pc.pregrasp_push_forced
 
     def _randomize(self, ids: np.ndarray) -> None:
         """Named events; distributions in RandomizationConfig. Records what was drawn."""
