@@ -5,9 +5,12 @@
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
 starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
 further off, in stage 2 "setback" (the hand at the edge, the box set back), and in stages 2
-and 3 "push" (the hand pointing down behind the box's -y face). Per kind:
-success, box lifted (lowest corner 4 cm up), fingers closed at some point, and the median
-closest TCP-to-box distance. One JSON object on stdout.
+and 3 "push" (the hand pointing down behind the box's -y face). Per kind: success, box
+lifted (lowest corner 4 cm up), fingers closed at some point, the median closest
+TCP-to-box distance, the hand low behind the box at some point (the TCP behind the -y face,
+within the box's x extent, at most 2 cm above its top, the box level on the table: where a hand
+push starts), the box moved more than 10 cm in x-y, and the fraction of steps with the gate
+open. One JSON object on stdout.
 """
 
 import argparse
@@ -17,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
 
@@ -55,8 +59,12 @@ def probe(
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}
         obs, _ = env.observe()
         active = np.ones(episodes, dtype=bool)
-        success, lifted, closing = (np.zeros(episodes, dtype=bool) for _ in range(3))
+        success, lifted, closing, behind_low, moved = (
+            np.zeros(episodes, dtype=bool) for _ in range(5)
+        )
         closest = np.full(episodes, np.inf)
+        gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
+        box0 = env.object_pos().copy()
         for _ in range(env.max_steps):
             result = env.step(policy(obs))
             obs = result.obs
@@ -65,6 +73,19 @@ def probe(
             closing |= (env.finger_target < 0.02) & active
             gap = np.linalg.norm(env.object_pos() - env.tcp_pos(), axis=1)
             closest = np.where(active, np.minimum(closest, gap), closest)
+            rot = env._site_xmat[:, env._obj_site].reshape(-1, 3, 3)
+            local = np.einsum("nji,nj->ni", rot, env.tcp_pos() - env.object_pos())
+            half = env.half_size
+            behind_low |= active & (
+                (local[:, 1] < -half[:, 1])
+                & (np.abs(local[:, 0]) < half[:, 0])
+                & (local[:, 2] < half[:, 2] + 0.02)
+                & (env.lowest_corner_z() < TABLE_TOP_Z + 0.01)
+                & (rot[:, 2, 2] > 0.9)  # level
+            )
+            moved |= active & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
+            gate_steps += active & env.gate
+            steps += active
             active &= ~(result.terminated | result.truncated)
         for name, sel in kinds.items():
             out[name] = {
@@ -73,6 +94,9 @@ def probe(
                 "lifted": float(lifted[sel].mean()) if sel.any() else None,
                 "closed_fingers": float(closing[sel].mean()) if sel.any() else None,
                 "median_closest_tcp_box_m": float(np.median(closest[sel])) if sel.any() else None,
+                "hand_behind_low": float(behind_low[sel].mean()) if sel.any() else None,
+                "box_moved_10cm": float(moved[sel].mean()) if sel.any() else None,
+                "gate_open": float(gate_steps[sel].sum() / steps[sel].sum()) if sel.any() else None,
             }
     return {
         "checkpoint": str(path),
