@@ -5,6 +5,8 @@ All arrays are batched over environments: positions (N, 3) m, velocities (N, 3) 
 
 import numpy as np
 
+PUSH_ONLY_MIN_OFFSET_M = 0.01  # a TCP this close to above the centre may drag any way
+
 
 def gate_open(
     p_obj: np.ndarray,
@@ -21,12 +23,27 @@ def gate_open(
     return near & together
 
 
-def virtual_force(action_xy: np.ndarray, on: np.ndarray, scale_n: np.ndarray) -> np.ndarray:
+def virtual_force(
+    action_xy: np.ndarray,
+    on: np.ndarray,
+    scale_n: np.ndarray,
+    away: np.ndarray | None = None,
+) -> np.ndarray:
     """World-frame force on the object's centre, (N, 3) N; zero where `on` is False.
 
     action_xy: (N, 2) in [-1, 1]; on: (N,) bool, the gate is open and the stage allows the
-    force; scale_n: (N,) N.
+    force; scale_n: (N,) N. away: (N, 3) m, p_obj - p_tcp, or None. Given it, the force
+    pushes like a contact: its x-y component toward the TCP (along -away) is removed, except
+    where the TCP is within PUSH_ONLY_MIN_OFFSET_M of straight above the object's centre.
     """
     force = np.zeros((len(action_xy), 3))
     force[on, :2] = action_xy[on] * scale_n[on, None]
+    if away is not None:
+        offset = away[:, :2]
+        dist = np.linalg.norm(offset, axis=1)
+        beside = dist > PUSH_ONLY_MIN_OFFSET_M
+        unit = np.zeros_like(offset)
+        unit[beside] = offset[beside] / dist[beside, None]
+        toward_tcp = np.minimum(np.sum(force[:, :2] * unit, axis=1), 0.0)
+        force[:, :2] -= toward_tcp[:, None] * unit
     return force

@@ -7,7 +7,7 @@ import pytest
 
 from privreal.curriculum import Curriculum
 from privreal.errors import BadInput
-from privreal.privileges import gate_open
+from privreal.privileges import gate_open, virtual_force
 from privreal.tasks.config import PrivilegeConfig
 
 CFG = PrivilegeConfig(success_window=10)
@@ -103,3 +103,20 @@ def test_gate_truth_table(dist_m, rel_speed, alpha, expected):
     got = gate_open(p_obj, zero, v_obj, zero, np.array([alpha]), delta_p_m=0.3, delta_v_mps=2.0)
     assert bool(got[0]) is expected
     assert math.isclose(CFG.delta_p_m, 0.3) and math.isclose(CFG.delta_v_mps, 2.0)
+
+
+@pytest.mark.parametrize(
+    ("away", "action", "expected"),
+    [
+        ((0.0, 0.1, 0.0), (0.0, 1.0), (0.0, 3.0)),  # hand at -y: +y pushes away, kept
+        ((0.0, 0.1, 0.0), (0.0, -1.0), (0.0, 0.0)),  # toward the hand: removed
+        ((0.0, 0.1, 0.0), (1.0, -1.0), (3.0, 0.0)),  # the sideways part stays
+        ((0.06, 0.08, 0.0), (0.0, -1.0), (1.44, -1.08)),  # (0, -3) + 2.4 N x (0.6, 0.8)
+        ((0.005, 0.0, 0.1), (0.0, -1.0), (0.0, -3.0)),  # hand on top: any way
+    ],
+)
+def test_virtual_force_push_only(away, action, expected):
+    force = virtual_force(np.array([action]), np.array([True]), np.array([3.0]), np.array([away]))
+    np.testing.assert_allclose(force[0], [*expected, 0.0], atol=1e-12)
+    off = virtual_force(np.array([action]), np.array([False]), np.array([3.0]), np.array([away]))
+    np.testing.assert_array_equal(off, 0.0)

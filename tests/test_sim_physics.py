@@ -336,51 +336,69 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     assert np.max(table_force) < 1.0
 
 
-@pytest.mark.parametrize("forced", [False, True])
-def test_push_starts_get_the_virtual_force_only_if_configured(forced):
-    """Stage 2, alpha 0.85 (gate radius 25.5 cm): the hand held behind the box, the force
-    commanded along +y at full. By default push starts run in stage 3's physics: the gate
-    never opens and the box stays; with `pregrasp_push_forced` the force slides it."""
+def _hand_box_gap(env: BoxEnv) -> np.ndarray:
+    """(N,) m: the TCP's distance from the box's centre in x-y."""
+    return np.linalg.norm((env.object_pos() - env.tcp_pos())[:, :2], axis=1)
+
+
+@pytest.mark.parametrize("push_only", [True, False])
+def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(push_only):
+    """Stage 2, alpha 0.85 (gate radius 25.5 cm), the hand held pointing down behind the
+    box's -y face (push starts; boxes yawed up to 30 deg). The force commanded at full along
+    +y moves the box away from the hand. Along -y, without `force_push_only` it moves the
+    box toward the hand; with it, only the part across the hand-box line is left, which
+    swings the box around the hand but never brings it nearer."""
     import dataclasses
 
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
-        cfg.privileges, pregrasp_start_fraction=1.0, pregrasp_push_forced=forced
+        cfg.privileges, pregrasp_start_fraction=1.0, force_push_only=push_only
     )
     n = 48
-    env = BoxEnv(cfg.replace(privileges=privileges), n, seed=2, nthread=1, help_starts=True)
-    env.set_privileges(2, 0.0, 0.85, 0)
-    env.reset(np.arange(n))
-    push = _is_push_start(env)
-    assert push.sum() > 8
-    box0 = env.object_pos().copy()
-    gate_seen = np.zeros(n, dtype=bool)
-    for _ in range(10):
-        action = np.zeros((n, 9))
-        action[:, 6] = 1.0
-        action[:, 8] = 1.0  # 0.85 * 6 N = 5.1 N along +y, above sliding friction (<= 5 N)
-        env.step(action)
-        gate_seen |= env.gate
-    moved_y = env.object_pos()[:, 1] - box0[:, 1]
-    if forced:
-        assert gate_seen[push].mean() > 0.8
-        assert np.mean(moved_y[push] > 0.01) > 0.5, moved_y[push]
+    toward_hand, nearest = {}, {}
+    for direction in (1.0, -1.0):
+        env = BoxEnv(cfg.replace(privileges=privileges), n, seed=2, nthread=1, help_starts=True)
+        env.set_privileges(2, 0.0, 0.85, 0)
+        env.reset(np.arange(n))
+        push = _is_push_start(env)
+        assert push.sum() > 8
+        box0 = env.object_pos()[push, :2].copy()
+        line = env.tcp_pos()[push, :2] - box0
+        line /= np.linalg.norm(line, axis=1, keepdims=True)
+        gap0, gap = _hand_box_gap(env)[push], np.inf
+        for _ in range(10):
+            action = np.zeros((n, 9))
+            action[:, 6] = 1.0
+            action[:, 8] = direction  # 0.85 * 6 N = 5.1 N, above sliding friction (<= 5 N)
+            env.step(action)
+            gap = np.minimum(gap, _hand_box_gap(env)[push])
+        nearest[direction] = gap0 - gap
+        toward_hand[direction] = np.sum((env.object_pos()[push, :2] - box0) * line, axis=1)
+    assert np.mean(toward_hand[1.0] < -0.01) > 0.5, toward_hand[1.0]
+    if push_only:
+        assert np.max(nearest[-1.0]) < 2e-3, nearest[-1.0]
     else:
-        assert not gate_seen[push].any()
-        assert np.all(np.abs(moved_y[push]) < 2e-3), moved_y[push]
+        assert np.mean(toward_hand[-1.0] > 0.01) > 0.5, toward_hand[-1.0]
 
 
 def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_into_the_hand():
     """Stage 2: some open starts wait at the edge grasp pose with the box set back along -y;
     the force alone (hand still, +y at full scale) slides it into the fingers, up to the
-    grasp's depth. Stage 3 (no force) never starts that way."""
+    grasp's depth. Stage 3 (no force), and stage 2 with a force that only pushes away
+    from the hand (the default), never start that way."""
     import dataclasses
 
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
     n = 48
-    env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+    env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
+    env.set_privileges(2, 0.0, 0.85, 0)
+    env.reset(np.arange(n))
+    at_edge = env.object_pos()[:, 1] > edge_y - 0.1
+    assert np.all(at_edge | _is_push_start(env)), "stage 2, push-only force: no box set back"
+    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, force_push_only=False))
+    env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))
     at_edge = env.object_pos()[:, 1] > edge_y - 0.1

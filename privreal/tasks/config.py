@@ -105,7 +105,8 @@ class PrivilegeConfig:
     within 13.5 cm (beside the box, or behind it pushing), from about 0.2 not even a hand
     pushing behind the -y face (about 6 cm), and at the floor 0.06 only a hand 1.8 cm from the
     centre. The velocity term (2 m/s x alpha) keeps the hand moving with the box. The force
-    scales with alpha too, so its role shrinks by x14 before stage 3 removes it.
+    scales with alpha too, so its role shrinks by x14 before stage 3 removes it, and by
+    default it can only push the box away from the hand (`force_push_only`).
     """
 
     delta_r_start_m: float = 0.3
@@ -118,6 +119,11 @@ class PrivilegeConfig:
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
+    # The force pushes like a contact: its x-y component toward the TCP is removed (none is
+    # removed with the TCP within 1 cm of straight above the centre). A hand beside the box
+    # can then push it away but not draw it in, so stage 2 cannot be solved by waiting at the
+    # grasp side for the box (docs/RESULTS.md). It also rules out the "setback" starts.
+    force_push_only: bool = True
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
     # this fraction of a training env's resets starts with the open hand turned 90 deg for a
     # side grasp of the box's +y end (fingers closing vertically), the box drawn like an
@@ -145,10 +151,11 @@ class PrivilegeConfig:
     pregrasp_approach_back_m: tuple[float, float] = (-0.1, 0.1)
     pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.18)  # the start TCP's height
     pregrasp_approach_side_m: float = 0.08  # the ordinary start's box x range
-    # Stage 2 only: place "setback", the hand open at the edge place's grasp pose and the box
-    # set back along -y by U(setback) m (0.32: to the far side of an ordinary start), for
-    # the virtual force to push into the hand. Without it, stage 2 learned to push the box
-    # to the edge but kept the hand on top of it, pressing it down (docs/RESULTS.md).
+    # Stage 2 only, and only with `force_push_only` off: place "setback", the hand open at the
+    # edge place's grasp pose and the box set back along -y by U(setback) m (0.32: to the far
+    # side of an ordinary start), for the virtual force to push into the hand. Without it,
+    # stage 2 learned to push the box to the edge but kept the hand on top of it, pressing it
+    # down (docs/RESULTS.md).
     pregrasp_setback_m: tuple[float, float] = (0.0, 0.32)
     # Stages 2 and 3, both tasks: place "push", the box drawn like an ordinary start's and the
     # open hand pointing down (fingers along the box's y) behind its -y face, back by
@@ -158,11 +165,6 @@ class PrivilegeConfig:
     pregrasp_push_back_m: tuple[float, float] = (0.05, 0.1)
     pregrasp_push_side_m: float = 0.03
     pregrasp_push_up_m: tuple[float, float] = (0.0, 0.12)
-    # Whether push starts get the virtual force in stage 2. Off: they run in stage 3's physics
-    # at every stage, the one place where stage 2 asks for the hand's own push. With the
-    # force on, stage 2 learned to rise from them over the box and let the force push it to
-    # the waiting hand (docs/RESULTS.md).
-    pregrasp_push_forced: bool = False
     # The open poses around the side grasp ("through", "edge") turn toward pointing down by
     # U(0, 1) x this angle about the box's x axis x their share of the start height (none at
     # the grasp's), rad: the way back from a push to the side grasp.

@@ -171,7 +171,6 @@ class BoxEnv:
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
-        self.unforced = np.zeros(n, dtype=bool)  # no virtual force at any stage (push starts)
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         self._pregrasp = (
             self._pregrasp_starts()
@@ -194,8 +193,7 @@ class BoxEnv:
         self._next = (stage, delta_r, alpha, version)
 
     def _force_active(self) -> np.ndarray:
-        stage_allows = (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
-        return stage_allows & ~self.unforced
+        return (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
 
     # ----------------------------------------------------------------- reset
     def reset(self, ids: np.ndarray) -> None:
@@ -223,7 +221,6 @@ class BoxEnv:
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
         self.helped[ids] = False
-        self.unforced[ids] = False
         self.succeeded[ids] = False
         if self._pregrasp:
             self._start_helped(ids, stage, delta_r)
@@ -322,10 +319,10 @@ class BoxEnv:
         and delta_r (uniform over places, then over the place's box poses); of those,
         `pregrasp_closed_fraction` at the grasp pose with the fingers touching the box and
         commanded closed, the others open at one of the box pose's open-hand poses. Place
-        "push" (stages 2 and 3: the hand must push) starts open and, unless
-        `pregrasp_push_forced`, never gets the virtual force. Place "setback" (stage 2
-        only, the virtual force can push): the edge place's grasp pose, open, with the box
-        set back along -y by U(`pregrasp_setback_m`)."""
+        "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
+        only, and only if the force may draw the box toward the hand: not
+        `force_push_only`): the edge place's grasp pose, open, with the box set back along
+        -y by U(`pregrasp_setback_m`)."""
         pc = self.cfg.privileges
         places = [
             p
@@ -333,7 +330,7 @@ class BoxEnv:
             if (p != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m)
             and (p != "push" or stage >= 2)
         ]
-        if stage == 2 and "edge" in places:
+        if stage == 2 and "edge" in places and not pc.force_push_only:
             places.append("setback")
         chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
         if not places or not len(chosen):
@@ -364,7 +361,6 @@ class BoxEnv:
             self._qpos[grip] = q
             self.finger_target[grip] = 0.0  # as after a close command: squeezing
             self.helped[sel] = True
-            self.unforced[sel] = place == "push" and not pc.pregrasp_push_forced
 
     def _randomize(self, ids: np.ndarray) -> None:
         """Named events; distributions in RandomizationConfig. Records what was drawn."""
@@ -616,7 +612,8 @@ class BoxEnv:
         )
         scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
         scale = np.broadcast_to(scale, self.alpha.shape)
-        self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, scale)
+        away = p_obj - p_tcp if pc.force_push_only else None
+        self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, scale, away)
         self.tcp_prev = p_tcp
 
         if self.record:
