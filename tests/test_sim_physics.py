@@ -385,19 +385,19 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     """Stage 2: some open starts wait at the edge grasp pose with the box set back along -y;
     the force alone (hand still, +y at full scale) slides it into the fingers, up to the
     grasp's depth. Stage 3 (no force), and stage 2 with a force that only pushes away
-    from the hand (the default), never start that way."""
+    from the hand (`force_push_only`), never start that way."""
     import dataclasses
 
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
     n = 48
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-    env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
+    push_only = cfg.replace(privileges=dataclasses.replace(cfg.privileges, force_push_only=True))
+    env = BoxEnv(push_only, n, seed=5, nthread=1, help_starts=True)
     env.set_privileges(2, 0.0, 0.85, 0)
     env.reset(np.arange(n))
     at_edge = env.object_pos()[:, 1] > edge_y - 0.1
     assert np.all(at_edge | _is_push_start(env)), "stage 2, push-only force: no box set back"
-    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, force_push_only=False))
     env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))

@@ -105,8 +105,7 @@ class PrivilegeConfig:
     within 13.5 cm (beside the box, or behind it pushing), from about 0.2 not even a hand
     pushing behind the -y face (about 6 cm), and at the floor 0.06 only a hand 1.8 cm from the
     centre. The velocity term (2 m/s x alpha) keeps the hand moving with the box. The force
-    scales with alpha too, so its role shrinks by x14 before stage 3 removes it, and by
-    default it can only push the box away from the hand (`force_push_only`).
+    scales with alpha too, so its role shrinks by x14 before stage 3 removes it.
     """
 
     delta_r_start_m: float = 0.3
@@ -119,11 +118,12 @@ class PrivilegeConfig:
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
-    # The force pushes like a contact: its x-y component toward the TCP is removed (none is
-    # removed with the TCP within 1 cm of straight above the centre). A hand beside the box
-    # can then push it away but not draw it in, so stage 2 cannot be solved by waiting at the
-    # grasp side for the box (docs/RESULTS.md). It also rules out the "setback" starts.
-    force_push_only: bool = True
+    # On: the force pushes like a contact, its x-y component toward the TCP removed (none
+    # with the TCP within 1 cm of straight above the centre), so a hand waiting at the grasp
+    # side cannot have the box drawn in; it rules out the "setback" starts. Off by default: in
+    # 12.6M steps with it on, stage 2 never succeeded from an ordinary start, the box having
+    # nothing to stop it at the edge (docs/RESULTS.md).
+    force_push_only: bool = False
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
     # this fraction of a training env's resets starts with the open hand turned 90 deg for a
     # side grasp of the box's +y end (fingers closing vertically), the box drawn like an
