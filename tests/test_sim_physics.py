@@ -290,11 +290,19 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
 def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_real_table():
     """Stages 2 and 3, not 1: some open starts point down (the fingers along the box's y)
     behind its -y face. In stage 3 (no force) lowering the hand to the box's mid-height and
-    moving it 20 cm along the box's +y pushes the box without touching the table."""
+    moving it 20 cm along the box's +y pushes the box without touching the table. Boxes at
+    their ordinary draw and every hand pointing down here (progress and unturn 0: the next
+    test has them)."""
     import dataclasses
 
     cfg = task_config("push-grasp")
-    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
+    privileges = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        pregrasp_push_progress=(0.0, 0.0),
+        pregrasp_push_unturn_rad=0.0,
+    )
+    cfg = cfg.replace(privileges=privileges)
     n = 48
     env = BoxEnv(cfg, n, seed=2, nthread=1, help_starts=True)
     env.set_privileges(1, 0.3, 0.85, 0)
@@ -334,6 +342,36 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
     assert np.mean(moved > 0.1) >= 0.8, moved
     assert np.max(table_force) < 1.0
+
+
+def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_the_side_grasp():
+    """Default push place: each box is U(0, 1) of the way from its ordinary draw to the edge
+    place (its +y face 4 cm over the edge at the far end, never more); the hand points down
+    at mid-height and turns back toward the side grasp by at most 90 deg x its share of the
+    12 cm top, so some high hands are well turned."""
+    import dataclasses
+
+    cfg = task_config("push-grasp")
+    pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0)
+    n = 96
+    env = BoxEnv(cfg.replace(privileges=pc), n, seed=3, nthread=1, help_starts=True)
+    env.set_privileges(3, 0.0, 0.06, 0)
+    env.reset(np.arange(n))
+    push = _is_push_start(env)
+    assert push.sum() > 20
+    o = env._obj_qadr
+    yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])
+    edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+    overhang = env.object_pos()[push, 1] + np.cos(yaw) * cfg.scene.box_size_m[1] / 2 - edge_y
+    assert np.max(overhang) <= pc.pregrasp_overhang_m + 1e-3
+    assert np.max(overhang) > 0.0, "some boxes already over the edge"
+    assert np.min(overhang) < -0.15, "some boxes still at an ordinary start's distance"
+    assert np.ptp(overhang) > 0.15
+    rot = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[push]
+    tilt = np.arccos(np.clip(-rot[:, 2, 2], -1.0, 1.0))  # approach axis from pointing down
+    share = _box_frame(env, env.tcp_pos())[push, 2] / pc.pregrasp_push_up_m[1]
+    assert np.all(tilt <= pc.pregrasp_push_unturn_rad * np.maximum(share, 0.0) + 0.02)
+    assert np.max(tilt) > np.radians(30)
 
 
 def _hand_box_gap(env: BoxEnv) -> np.ndarray:

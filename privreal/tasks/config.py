@@ -165,6 +165,16 @@ class PrivilegeConfig:
     pregrasp_push_back_m: tuple[float, float] = (0.05, 0.1)
     pregrasp_push_side_m: float = 0.03
     pregrasp_push_up_m: tuple[float, float] = (0.0, 0.12)
+    # A reverse curriculum over the push, as a start distribution: a push start's box is
+    # U(push_progress) of the way along +y from its ordinary draw to the edge place's pose
+    # (1: already overhanging), so some pushes are short enough for the lift reward to be
+    # found after them. From ordinary-start boxes only (0, 0), 2,800 push episodes in stage 3
+    # never taught the hand to push (docs/RESULTS.md).
+    pregrasp_push_progress: tuple[float, float] = (0.0, 1.0)
+    # Push starts above mid-height turn back toward the side grasp (the ordinary start's
+    # orientation) by U(0, 1) x this angle x their share of push_up's top, rad: the way from
+    # the ordinary start to pointing down behind the box.
+    pregrasp_push_unturn_rad: float = math.pi / 2
     # The open poses around the side grasp ("through", "edge") turn toward pointing down by
     # U(0, 1) x this angle about the box's x axis x their share of the start height (none at
     # the grasp's), rad: the way back from a push to the side grasp.

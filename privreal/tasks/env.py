@@ -242,7 +242,8 @@ class BoxEnv:
 
         place: "through" (the box around the pose centre, the lower finger below the table
         top), "edge" (the box overhanging the +y table edge) or "push" (the box around the
-        pose centre, the hand pointing down behind it). Per place, PREGRASP_BOX_POSES box
+        pose centre or part of the way from there to the edge place, the hand pointing
+        down behind it, turned back toward the side grasp when high). Per place, PREGRASP_BOX_POSES box
         poses drawn like an ordinary start's (x, y, yaw; at the edge only x, yaw at half the
         range), each with PREGRASP_POSES open-hand candidates (`PrivilegeConfig`): around a
         side grasp of the box's +y end, or behind its -y face at "push"; the unreachable
@@ -252,8 +253,10 @@ class BoxEnv:
         cx, cy, _ = r.object_pose_center
         half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
         rng = np.random.default_rng(0)  # the same bank for every seed
+        push_rng = np.random.default_rng([0, 1])  # push progress and unturn: own stream
         nb, npose = PREGRASP_BOX_POSES, PREGRASP_POSES
         places = {"through": pc.pregrasp_through_min_delta_r_m, "push": 0.0}
+        edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
         if not cfg.scene.walls:  # walls keep the box from overhanging
             places["edge"] = 0.0
         starts = {}
@@ -261,18 +264,23 @@ class BoxEnv:
             u = lambda half, shape=(): rng.uniform(-half, half, size=(nb, *shape))  # noqa: E731
             if place == "edge":
                 yaw = u(r.object_yaw_rad * k / 2)
-                edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
                 y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
                 xy = np.stack([cx + u(r.object_xy_m * k), y], axis=1)
             else:
                 xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
                 yaw = u(r.object_yaw_rad * k)
+            if place == "push" and not cfg.scene.walls:  # part of the way to the edge place
+                progress = push_rng.uniform(*pc.pregrasp_push_progress, size=nb)
+                edge_y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
+                xy[:, 1] += progress * np.maximum(edge_y - xy[:, 1], 0.0)
             boxes = np.column_stack([xy, yaw])
             if place == "push":  # from the -y face's centre; no grasp pose
                 offsets = _push_offsets(pc, rng, nb, npose)
                 local = offsets + [0.0, -half_y, 0.0]
                 hand_yaw = np.repeat(yaw[:, None], npose, axis=1)
-                turn = np.full((nb, npose), np.pi / 2)
+                height = offsets[:, :, 2] / pc.pregrasp_push_up_m[1]
+                unturn = pc.pregrasp_push_unturn_rad * height * push_rng.uniform(size=height.shape)
+                turn = np.pi / 2 - unturn
             else:  # from the grasp point, 2.5 cm deep; the grasp pose first
                 offsets = _pregrasp_offsets(pc, rng, nb, npose)
                 local = offsets + [0.0, half_y - 0.025, 0.0]
