@@ -5,7 +5,8 @@
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
 starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
 further off, in stage 2 "setback" (the hand at the edge, the box set back), and in stages 2
-and 3 "push" (the hand pointing down behind the box's -y face). Per kind: success, box
+and 3 "push" (the hand pointing down behind the box's -y face; "short" where the box's +y
+face starts within 10 cm of the table edge, else "long"). Per kind: success, box
 lifted (lowest corner 4 cm up), fingers closed at some point, the median closest
 TCP-to-box distance, the hand low behind the box at some point (the TCP behind the -y face,
 within the box's x extent, at most 2 cm above its top, the box level on the table: where a hand
@@ -48,12 +49,15 @@ def probe(
             push = ~closed & (behind < -(env.half_size[:, 1] + 0.045))
             setback = ~closed & ~push & (stage == 2) & (env.object_pos()[:, 1] < edge - 0.06)
             near = ~closed & ~setback & ~push & (grasp_offset < 0.03)
+            face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
+            short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge
             kinds = {
                 "closed": closed,
                 "open_near": near,
                 "open_far": ~closed & ~near & ~setback & ~push,
                 "setback": setback,
-                "push": push,
+                "push_short": push & short,
+                "push_long": push & ~short,
             }
         else:
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}

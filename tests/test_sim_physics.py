@@ -390,7 +390,10 @@ def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(pus
 
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
-        cfg.privileges, pregrasp_start_fraction=1.0, force_push_only=push_only
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        force_push_only=push_only,
+        pregrasp_without_force=False,  # the force on push starts, as on ordinary ones
     )
     n = 48
     toward_hand, nearest = {}, {}
@@ -417,6 +420,35 @@ def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(pus
         assert np.max(nearest[-1.0]) < 2e-3, nearest[-1.0]
     else:
         assert np.mean(toward_hand[-1.0] > 0.01) > 0.5, toward_hand[-1.0]
+
+
+def test_in_stage_2_pregrasp_starts_but_setback_get_no_virtual_force():
+    """Stage 2, alpha 0.85 (5.1 N per axis, above sliding friction), the hand held open, the
+    force commanded at full along +y for 0.4 s: by default (`pregrasp_without_force`) push
+    and edge starts' boxes stay put, while setback starts' and ordinary starts' boxes
+    (under the gate) slide."""
+    import dataclasses
+
+    cfg = task_config("push-grasp", randomization="none")
+    n = 64
+    moved, setback = {}, None
+    for pregrasp in (1.0, 0.0):
+        pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=pregrasp)
+        env = BoxEnv(cfg.replace(privileges=pc), n, seed=4, nthread=1, help_starts=True)
+        env.set_privileges(2, 0.0, 0.85, 0)
+        env.reset(np.arange(n))
+        box0 = env.object_pos().copy()
+        if pregrasp:
+            setback = env.stage == 2
+            assert np.all(env.helped) and 8 < setback.sum() < n - 8
+        action = np.zeros((n, 9))
+        action[:, 6], action[:, 8] = 1.0, 1.0
+        for _ in range(10):
+            env.step(action)
+        moved[pregrasp] = np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1)
+    assert np.max(moved[1.0][~setback]) < 3e-3, moved[1.0][~setback]
+    assert np.mean(moved[1.0][setback] > 0.01) > 0.6  # not the ones set back ~0 or past the gate
+    assert np.mean(moved[0.0] > 0.01) > 0.8
 
 
 def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_into_the_hand():

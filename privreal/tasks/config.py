@@ -157,6 +157,12 @@ class PrivilegeConfig:
     # stage 2 learned to push the box to the edge but kept the hand on top of it, pressing it
     # down (docs/RESULTS.md).
     pregrasp_setback_m: tuple[float, float] = (0.0, 0.32)
+    # Stage 2: pre-grasp starts other than "setback" get stage 3's rules (no virtual force),
+    # so they teach the grasp and the push that stage 3 needs. With the force, they were
+    # solved by the force drawing the box to the hand: at iteration 7950 stage 3 lost the
+    # open starts near the grasp (0.57 -> 0 of 7) and never succeeded from push starts
+    # (docs/RESULTS.md). Only ordinary starts, the ones the curriculum counts, keep it.
+    pregrasp_without_force: bool = True
     # Stages 2 and 3, both tasks: place "push", the box drawn like an ordinary start's and the
     # open hand pointing down (fingers along the box's y) behind its -y face, back by
     # U(push_back) m from the face, sideways by up to push_side m, up by U(push_up) m from

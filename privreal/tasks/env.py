@@ -243,11 +243,12 @@ class BoxEnv:
         place: "through" (the box around the pose centre, the lower finger below the table
         top), "edge" (the box overhanging the +y table edge) or "push" (the box around the
         pose centre or part of the way from there to the edge place, the hand pointing
-        down behind it, turned back toward the side grasp when high). Per place, PREGRASP_BOX_POSES box
-        poses drawn like an ordinary start's (x, y, yaw; at the edge only x, yaw at half the
-        range), each with PREGRASP_POSES open-hand candidates (`PrivilegeConfig`): around a
-        side grasp of the box's +y end, or behind its -y face at "push"; the unreachable
-        ones and the ones touching the box or the (virtual) table dropped."""
+        down behind it, turned back toward the side grasp when high). Per place,
+        PREGRASP_BOX_POSES box poses drawn like an ordinary start's (x, y, yaw; at the edge
+        only x, yaw at half the range), each with PREGRASP_POSES open-hand candidates
+        (`PrivilegeConfig`): around a side grasp of the box's +y end, or behind its -y face
+        at "push"; the unreachable ones and the ones touching the box or the (virtual)
+        table dropped."""
         cfg, pc = self.cfg, self.cfg.privileges
         r, k = cfg.randomization, cfg.randomization.scale()
         cx, cy, _ = r.object_pose_center
@@ -330,7 +331,8 @@ class BoxEnv:
         "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
         only, and only if the force may draw the box toward the hand: not
         `force_push_only`): the edge place's grasp pose, open, with the box set back along
-        -y by U(`pregrasp_setback_m`)."""
+        -y by U(`pregrasp_setback_m`). With `pregrasp_without_force`, the other places get
+        stage 3's rules in stage 2."""
         pc = self.cfg.privileges
         places = [
             p
@@ -369,6 +371,8 @@ class BoxEnv:
             self._qpos[grip] = q
             self.finger_target[grip] = 0.0  # as after a close command: squeezing
             self.helped[sel] = True
+            if stage == 2 and place != "setback" and pc.pregrasp_without_force:
+                self.stage[sel] = 3  # stage 3's rules: no force (the table is the same)
 
     def _randomize(self, ids: np.ndarray) -> None:
         """Named events; distributions in RandomizationConfig. Records what was drawn."""
