@@ -65,6 +65,8 @@ def test_train_writes_checkpoint_metrics_config_and_tensorboard(trained):
         "steps_per_s",
         "gate_open_fraction",
         "eval_success_rate",
+        "helped_success_rate",
+        "push_start_success_rate",
     ):
         assert column in rows[0]
     assert int(rows[1]["env_steps"]) == 2 * 8 * 24
@@ -216,3 +218,17 @@ def test_play_video_renders_offscreen(trained, tmp_path):
     assert_bad_input(
         run("play", str(trained / "checkpoint.pt"), "--video", str(tmp_path / "play.avi"))
     )
+
+
+def test_resuming_over_metrics_from_before_a_column_keeps_the_rows_with_nan_there(tmp_path):
+    from privreal.train.trainer import METRICS_COLUMNS, _truncate_metrics
+
+    old = [c for c in METRICS_COLUMNS if c != "push_start_success_rate"]
+    path = tmp_path / "metrics.csv"
+    rows = [",".join([str(i)] + ["0.5"] * (len(old) - 1)) for i in range(4)]
+    path.write_text("\n".join([",".join(old), *rows]) + "\n")
+    _truncate_metrics(path, start=2)
+    with open(path) as f:
+        kept = list(csv.DictReader(f))
+    assert [r["iteration"] for r in kept] == ["0", "1"]
+    assert all(r["push_start_success_rate"] == "nan" and r["alpha"] == "0.5" for r in kept)

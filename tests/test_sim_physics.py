@@ -5,7 +5,7 @@ import pytest
 
 from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import task_config
-from privreal.tasks.env import SIDE_GRASP_ROT, BoxEnv
+from privreal.tasks.env import SIDE_GRASP_ROT, START_PLACES, BoxEnv
 from privreal.tasks.scripted import toward
 
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
@@ -543,6 +543,8 @@ def test_pregrasp_episodes_never_reach_the_curriculum():
     import torch
 
     venv = _helped_env(1, 0.3, seed=1)
+    place = int(venv.env.start_place[0])
+    assert START_PLACES[place] in ("through", "edge")
 
     def step(action):
         td, _, done, _ = venv.step(torch.tensor(action, dtype=torch.float32))
@@ -553,6 +555,10 @@ def test_pregrasp_episodes_never_reach_the_curriculum():
         step(np.zeros((1, 9)))
     assert venv.stats["helped_episodes"] == 1 and venv.stats["helped_successes"] == 1
     assert venv.stats["episodes"] == 0
+    by_place = np.zeros(len(START_PLACES), dtype=int)
+    by_place[place] = 1  # counted at its start place too (the metrics' per-place rates)
+    np.testing.assert_array_equal(venv.stats["place_episodes"], by_place)
+    np.testing.assert_array_equal(venv.stats["place_successes"], by_place)
     assert venv.curriculum.success_rate is None, "helped episodes never reach the curriculum"
 
 

@@ -41,6 +41,9 @@ SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
 PREGRASP_BOX_POSES = 16  # box poses per pre-grasp start place
 PREGRASP_POSES = 32  # open-hand candidate poses per box pose, solved once by IK
+# Where an episode starts: 0 the ordinary start (what play and the curriculum count), then the
+# training-only pre-grasp start places (`BoxEnv._start_helped`).
+START_PLACES = ("ordinary", "through", "edge", "setback", "push")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +72,7 @@ class StepResult:
     gate: np.ndarray  # (N,) bool, virtual force gate open and active
     robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
     pad_contacts: np.ndarray  # (N, 2) contacts of the left and right pad with the object
-    finished_helped: np.ndarray  # (N,) bool: the episode began from a pre-grasp start
+    finished_place: np.ndarray  # (N,) int: the episode's START_PLACES index (0: ordinary)
     finished_versions: np.ndarray  # (N,) curriculum version each done episode started under
 
 
@@ -170,7 +173,7 @@ class BoxEnv:
         self.target_rot = np.tile(np.eye(3), (n, 1, 1))
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
-        self.helped = np.zeros(n, dtype=bool)  # episode began from a pre-grasp start
+        self.start_place = np.zeros(n, dtype=int)  # this episode's START_PLACES index
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         self._pregrasp = (
             self._pregrasp_starts()
@@ -186,6 +189,11 @@ class BoxEnv:
         self.step_object_pos: np.ndarray | None = None
         self.step_arm_object_distance: np.ndarray | None = None
         self.reset(np.arange(n))
+
+    @property
+    def helped(self) -> np.ndarray:
+        """(N,) bool: the current episode began from a pre-grasp start."""
+        return self.start_place > 0
 
     # ----------------------------------------------------------------- privileges
     def set_privileges(self, stage: int, delta_r: float, alpha: float, version: int) -> None:
@@ -220,7 +228,7 @@ class BoxEnv:
         self.step_count[ids] = 0
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
-        self.helped[ids] = False
+        self.start_place[ids] = 0
         self.succeeded[ids] = False
         if self._pregrasp:
             self._start_helped(ids, stage, delta_r)
@@ -370,7 +378,7 @@ class BoxEnv:
             q[:, self._finger_qadr] = self.half_size[grip, 2:3]  # each finger on the box
             self._qpos[grip] = q
             self.finger_target[grip] = 0.0  # as after a close command: squeezing
-            self.helped[sel] = True
+            self.start_place[sel] = START_PLACES.index(place)
             if stage == 2 and place != "setback" and pc.pregrasp_without_force:
                 self.stage[sel] = 3  # stage 3's rules: no force (the table is the same)
 
@@ -667,7 +675,7 @@ class BoxEnv:
         ]
         table_force = np.linalg.norm(force, axis=1)
         finished_versions = self.version.copy()
-        finished_helped = self.helped.copy()
+        finished_place = self.start_place.copy()
         episode_success = self.succeeded.copy()
         if self.record:
             self.step_tcp_pos = self.tcp_pos().copy()
@@ -691,7 +699,7 @@ class BoxEnv:
             self.gate.copy(),
             table_force,
             pads,
-            finished_helped,
+            finished_place,
             finished_versions,
         )
 

@@ -22,7 +22,7 @@ from privreal.curriculum import Curriculum
 from privreal.errors import BadInput
 from privreal.io.atomic import check_writable_dir, write_text_atomic
 from privreal.tasks.config import task_config
-from privreal.tasks.env import BoxEnv
+from privreal.tasks.env import START_PLACES, BoxEnv
 from privreal.train import checkpoint
 from privreal.train.evaluate import evaluate
 from privreal.train.ppo import PPOConfig
@@ -44,6 +44,7 @@ METRICS_COLUMNS = (
     "update_s",
     "curriculum_success_rate",
     "helped_success_rate",
+    *(f"{place}_start_success_rate" for place in START_PLACES[1:]),
 )
 
 
@@ -195,6 +196,11 @@ def train(s: TrainSettings) -> dict:
             if st["helped_episodes"]
             else float("nan"),
         }
+        for i, place in enumerate(START_PLACES[1:], start=1):
+            n_place = st["place_episodes"][i]
+            row[f"{place}_start_success_rate"] = (
+                st["place_successes"][i] / n_place if n_place else float("nan")
+            )
         _append_metrics(metrics_path, row)
         for key, value in row.items():
             if key != "iteration":
@@ -248,7 +254,10 @@ def _truncate_metrics(path: Path, start: int) -> None:
             for r in csv.DictReader(f)
             if None not in r.values() and "" not in r.values() and int(r["iteration"]) < start
         ]
-    lines = [",".join(METRICS_COLUMNS)] + [",".join(r[c] for c in METRICS_COLUMNS) for r in rows]
+    # A file from before a column existed: its rows get nan there.
+    lines = [",".join(METRICS_COLUMNS)] + [
+        ",".join(r.get(c, "nan") for c in METRICS_COLUMNS) for r in rows
+    ]
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 

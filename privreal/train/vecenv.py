@@ -6,7 +6,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from privreal.curriculum import Curriculum
-from privreal.tasks.env import BoxEnv
+from privreal.tasks.env import START_PLACES, BoxEnv
 
 
 class PrivilegedVecEnv(VecEnv):
@@ -42,6 +42,8 @@ class PrivilegedVecEnv(VecEnv):
             "returns": [],
             "helped_episodes": 0,  # finished episodes from pre-grasp starts
             "helped_successes": 0,
+            "place_episodes": np.zeros(len(START_PLACES), dtype=int),  # by START_PLACES
+            "place_successes": np.zeros(len(START_PLACES), dtype=int),
             "terms": {},
         }
 
@@ -69,13 +71,15 @@ class PrivilegedVecEnv(VecEnv):
             st["terms"][name] = st["terms"].get(name, 0.0) + float(value.sum())
         idx = np.flatnonzero(done)
         if len(idx):
-            helped = idx[r.finished_helped[idx]]
-            counted = idx[~r.finished_helped[idx]]  # pre-grasp starts never count
+            helped = idx[r.finished_place[idx] > 0]
+            counted = idx[r.finished_place[idx] == 0]  # pre-grasp starts never count
             st["episodes"] += len(counted)
             st["successes"] += int(r.episode_success[counted].sum())
             st["returns"].extend(self._returns[counted].tolist())
             st["helped_episodes"] += len(helped)
             st["helped_successes"] += int(r.episode_success[helped].sum())
+            np.add.at(st["place_episodes"], r.finished_place[idx], 1)
+            np.add.at(st["place_successes"], r.finished_place[idx], r.episode_success[idx])
             self._returns[idx] = 0.0
             self.curriculum.record(
                 r.episode_success[counted].tolist(), r.finished_versions[counted].tolist()
