@@ -3,7 +3,8 @@
 Usage: python scripts/plot_training.py OUT.png LABEL=runs/x/metrics.csv [LABEL=...]
            [--from-m 16.5]  (only env steps from 16.5 million on: a closer look at a stage)
 Panels against env steps: no-privilege eval success, training success (ordinary starts,
-with the episode's privileges), success from pre-grasp starts, mean episode return,
+with the episode's privileges), success from pre-grasp starts (all; push starts alone, in
+files that have the column), mean episode return,
 curriculum progress (stage + alpha/alpha_start, Delta_R), gate-open fraction; dotted lines
 where the curriculum changed. Noisy per-iteration series are smoothed over 20 iterations.
 """
@@ -28,11 +29,12 @@ def main(out: str, runs: list[str], from_m: float) -> None:
         ("eval_success_rate", "success, no privileges"),
         ("success_rate", "success (training)"),
         ("helped_success_rate", "success, pre-grasp starts"),
+        ("push_start_success_rate", "success, push starts"),
         ("mean_reward", "mean episode return"),
         ("progress", "stage + alpha/0.85; Delta_R"),
         ("gate_open_fraction", "gate open"),
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 13), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 15), sharex=True)
     for spec in runs:
         label, path = spec.split("=", 1)
         m = read(path)
@@ -54,7 +56,12 @@ def main(out: str, runs: list[str], from_m: float) -> None:
                 continue
             pts = [(x, y) for x, y in zip(steps, m[key], strict=True) if y == y]  # drop NaN
             ys = [p[1] for p in pts]
-            if key in ("success_rate", "helped_success_rate", "mean_reward"):
+            if key in (
+                "success_rate",
+                "helped_success_rate",
+                "push_start_success_rate",
+                "mean_reward",
+            ):
                 ys = [
                     sum(ys[max(0, i - 19) : i + 1]) / len(ys[max(0, i - 19) : i + 1])
                     for i in range(len(ys))
