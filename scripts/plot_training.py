@@ -35,8 +35,9 @@ def main(out: str, runs: list[str], from_m: float) -> None:
         ("gate_open_fraction", "gate open"),
     ]
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 15), sharex=True)
-    for spec in runs:
+    for run_index, spec in enumerate(runs):
         label, path = spec.split("=", 1)
+        color = f"C{run_index}"  # one colour per run in every panel
         m = read(path)
         if m:
             keep = [i for i, s in enumerate(m["env_steps"]) if s >= from_m * 1e6]
@@ -66,11 +67,11 @@ def main(out: str, runs: list[str], from_m: float) -> None:
                     sum(ys[max(0, i - 19) : i + 1]) / len(ys[max(0, i - 19) : i + 1])
                     for i in range(len(ys))
                 ]
-            (line,) = ax.plot([p[0] for p in pts], ys, label=label)
+            ax.plot([p[0] for p in pts], ys, label=label, color=color)
             if key == "progress":
-                ax.plot(steps, m["delta_r"], color=line.get_color(), linestyle="--", linewidth=0.8)
+                ax.plot(steps, m["delta_r"], color=color, linestyle="--", linewidth=0.8)
             for x in switches:
-                ax.axvline(x, color=line.get_color(), linestyle=":", linewidth=0.8)
+                ax.axvline(x, color=color, linestyle=":", linewidth=0.8)
             ax.set_ylabel(title, fontsize=8)
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("env steps (millions); dotted: curriculum changes")
