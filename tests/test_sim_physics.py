@@ -551,12 +551,11 @@ def test_pregrasp_episodes_never_reach_the_curriculum():
         return types.SimpleNamespace(success=venv.env.succeeded.copy(), obs=td["policy"].numpy())
 
     assert _into_grasp(venv.env, step), "the scripted grasp succeeds"
-    while not venv.stats["helped_episodes"]:  # a success does not end the episode
+    while not venv.stats["place_episodes"].any():  # a success does not end the episode
         step(np.zeros((1, 9)))
-    assert venv.stats["helped_episodes"] == 1 and venv.stats["helped_successes"] == 1
     assert venv.stats["episodes"] == 0
     by_place = np.zeros(len(START_PLACES), dtype=int)
-    by_place[place] = 1  # counted at its start place too (the metrics' per-place rates)
+    by_place[place] = 1  # one episode, a success, counted at its start place only
     np.testing.assert_array_equal(venv.stats["place_episodes"], by_place)
     np.testing.assert_array_equal(venv.stats["place_successes"], by_place)
     assert venv.curriculum.success_rate is None, "helped episodes never reach the curriculum"

@@ -159,9 +159,9 @@ class PrivilegeConfig:
     pregrasp_setback_m: tuple[float, float] = (0.0, 0.32)
     # Stage 2: pre-grasp starts other than "setback" get stage 3's rules (no virtual force),
     # so they teach the grasp and the push that stage 3 needs. With the force, they were
-    # solved by the force drawing the box to the hand: at iteration 7950 stage 3 lost the
-    # open starts near the grasp (0.57 -> 0 of 7) and never succeeded from push starts
-    # (docs/RESULTS.md). Only ordinary starts, the ones the curriculum counts, keep it.
+    # solved by the force drawing the box to the hand: by iteration 7950, in stage 3, the
+    # open starts near the grasp went from 4 of 7 to 0 of 7 (docs/RESULTS.md). Only ordinary
+    # starts, the ones the curriculum counts, keep it.
     pregrasp_without_force: bool = True
     # Stages 2 and 3, both tasks: place "push", the box drawn like an ordinary start's and the
     # open hand pointing down (fingers along the box's y) behind its -y face, back by
@@ -175,7 +175,7 @@ class PrivilegeConfig:
     # U(push_progress) of the way along +y from its ordinary draw to the edge place's pose
     # (1: already overhanging), so some pushes are short enough for the lift reward to be
     # found after them. From ordinary-start boxes only (0, 0), 2,800 push episodes in stage 3
-    # never taught the hand to push (docs/RESULTS.md).
+    # never taught the hand to push; with (0, 1), about 6,000 did not either (docs/RESULTS.md).
     pregrasp_push_progress: tuple[float, float] = (0.0, 1.0)
     # Push starts above mid-height turn back toward the side grasp (the ordinary start's
     # orientation) by U(0, 1) x this angle x their share of push_up's top, rad: the way from

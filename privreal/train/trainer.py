@@ -192,14 +192,13 @@ def train(s: TrainSettings) -> dict:
             "collect_s": t1 - t0,
             "update_s": t2 - t1,
             "curriculum_success_rate": float("nan") if cur_rate is None else cur_rate,
-            "helped_success_rate": st["helped_successes"] / st["helped_episodes"]
-            if st["helped_episodes"]
-            else float("nan"),
         }
+        episodes, successes = st["place_episodes"], st["place_successes"]
+        helped = episodes[1:].sum()  # pre-grasp starts, all places
+        row["helped_success_rate"] = successes[1:].sum() / helped if helped else float("nan")
         for i, place in enumerate(START_PLACES[1:], start=1):
-            n_place = st["place_episodes"][i]
             row[f"{place}_start_success_rate"] = (
-                st["place_successes"][i] / n_place if n_place else float("nan")
+                successes[i] / episodes[i] if episodes[i] else float("nan")
             )
         _append_metrics(metrics_path, row)
         for key, value in row.items():

@@ -40,9 +40,8 @@ class PrivilegedVecEnv(VecEnv):
             "episodes": 0,  # finished episodes from ordinary starts
             "successes": 0,
             "returns": [],
-            "helped_episodes": 0,  # finished episodes from pre-grasp starts
-            "helped_successes": 0,
-            "place_episodes": np.zeros(len(START_PLACES), dtype=int),  # by START_PLACES
+            # finished episodes and their successes by START_PLACES index (0: ordinary)
+            "place_episodes": np.zeros(len(START_PLACES), dtype=int),
             "place_successes": np.zeros(len(START_PLACES), dtype=int),
             "terms": {},
         }
@@ -71,13 +70,10 @@ class PrivilegedVecEnv(VecEnv):
             st["terms"][name] = st["terms"].get(name, 0.0) + float(value.sum())
         idx = np.flatnonzero(done)
         if len(idx):
-            helped = idx[r.finished_place[idx] > 0]
             counted = idx[r.finished_place[idx] == 0]  # pre-grasp starts never count
             st["episodes"] += len(counted)
             st["successes"] += int(r.episode_success[counted].sum())
             st["returns"].extend(self._returns[counted].tolist())
-            st["helped_episodes"] += len(helped)
-            st["helped_successes"] += int(r.episode_success[helped].sum())
             np.add.at(st["place_episodes"], r.finished_place[idx], 1)
             np.add.at(st["place_successes"], r.finished_place[idx], r.episode_success[idx])
             self._returns[idx] = 0.0
