@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from privreal.sim.scene import TABLE_TOP_Z
-from privreal.tasks.env import BoxEnv
+from privreal.tasks.env import START_PLACES, BoxEnv
 from privreal.train import checkpoint
 
 
@@ -45,9 +45,8 @@ def probe(
         if helped:
             closed = env.finger_target == 0.0
             edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-            behind = np.sum((env.tcp_pos() - env.object_pos()) * box_y_axis, axis=1)
-            push = ~closed & (behind < -(env.half_size[:, 1] + 0.045))
-            setback = ~closed & ~push & (stage == 2) & (env.object_pos()[:, 1] < edge - 0.06)
+            push = env.start_place == START_PLACES.index("push")
+            setback = env.start_place == START_PLACES.index("setback")
             near = ~closed & ~setback & ~push & (grasp_offset < 0.03)
             face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
             short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge

@@ -79,7 +79,7 @@ def test_logged_episode_return_is_the_whole_episode_across_iterations():
             venv.reset_stats()  # a new PPO iteration
         _, reward, _, _ = venv.step(torch.zeros(2, 9))
         total += reward.numpy()
-    assert venv.stats["episodes"] == 2
+    assert venv.stats["place_episodes"][0] == 2  # both from ordinary starts
     assert np.allclose(sorted(venv.stats["returns"]), sorted(total), rtol=1e-5)
 
 

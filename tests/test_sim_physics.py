@@ -553,7 +553,6 @@ def test_pregrasp_episodes_never_reach_the_curriculum():
     assert _into_grasp(venv.env, step), "the scripted grasp succeeds"
     while not venv.stats["place_episodes"].any():  # a success does not end the episode
         step(np.zeros((1, 9)))
-    assert venv.stats["episodes"] == 0
     by_place = np.zeros(len(START_PLACES), dtype=int)
     by_place[place] = 1  # one episode, a success, counted at its start place only
     np.testing.assert_array_equal(venv.stats["place_episodes"], by_place)

@@ -181,19 +181,19 @@ def train(s: TrainSettings) -> dict:
             "iteration": it,
             "env_steps": env_steps,
             "mean_reward": float(np.mean(st["returns"])) if st["returns"] else float("nan"),
-            "success_rate": st["successes"] / st["episodes"] if st["episodes"] else float("nan"),
             "stage": state.stage,
             "delta_r": state.delta_r,
             "alpha": state.alpha,
             "steps_per_s": st["steps"] / (t2 - t0),
             "gate_open_fraction": st["gate_open"] / st["steps"],
             "eval_success_rate": eval_rate,
-            "episodes": st["episodes"],
             "collect_s": t1 - t0,
             "update_s": t2 - t1,
             "curriculum_success_rate": float("nan") if cur_rate is None else cur_rate,
         }
         episodes, successes = st["place_episodes"], st["place_successes"]
+        row["success_rate"] = successes[0] / episodes[0] if episodes[0] else float("nan")
+        row["episodes"] = int(episodes[0])  # ordinary starts
         helped = episodes[1:].sum()  # pre-grasp starts, all places
         row["helped_success_rate"] = successes[1:].sum() / helped if helped else float("nan")
         for i, place in enumerate(START_PLACES[1:], start=1):

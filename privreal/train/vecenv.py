@@ -37,9 +37,7 @@ class PrivilegedVecEnv(VecEnv):
         self.stats = {
             "steps": 0,
             "gate_open": 0,
-            "episodes": 0,  # finished episodes from ordinary starts
-            "successes": 0,
-            "returns": [],
+            "returns": [],  # of finished episodes from ordinary starts
             # finished episodes and their successes by START_PLACES index (0: ordinary)
             "place_episodes": np.zeros(len(START_PLACES), dtype=int),
             "place_successes": np.zeros(len(START_PLACES), dtype=int),
@@ -71,8 +69,6 @@ class PrivilegedVecEnv(VecEnv):
         idx = np.flatnonzero(done)
         if len(idx):
             counted = idx[r.finished_place[idx] == 0]  # pre-grasp starts never count
-            st["episodes"] += len(counted)
-            st["successes"] += int(r.episode_success[counted].sum())
             st["returns"].extend(self._returns[counted].tolist())
             np.add.at(st["place_episodes"], r.finished_place[idx], 1)
             np.add.at(st["place_successes"], r.finished_place[idx], r.episode_success[idx])
