@@ -30,11 +30,12 @@ def main(out: str, runs: list[str], from_m: float) -> None:
         ("success_rate", "success (training)"),
         ("helped_success_rate", "success, pre-grasp starts"),
         ("push_start_success_rate", "success, push starts"),
+        ("demo_start_success_rate", "success, demo starts"),
         ("mean_reward", "mean episode return"),
         ("progress", "stage + alpha/0.85; Delta_R"),
         ("gate_open_fraction", "gate open"),
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 15), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 17), sharex=True)
     for run_index, spec in enumerate(runs):
         label, path = spec.split("=", 1)
         color = f"C{run_index}"  # one colour per run in every panel
@@ -61,6 +62,7 @@ def main(out: str, runs: list[str], from_m: float) -> None:
                 "success_rate",
                 "helped_success_rate",
                 "push_start_success_rate",
+                "demo_start_success_rate",
                 "mean_reward",
             ):
                 ys = [

@@ -6,7 +6,8 @@ Start kinds: ordinary (what `play` and the curriculum count), and the training-o
 starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
 further off, in stage 2 "setback" (the hand at the edge, the box set back), and in stages 2
 and 3 "push" (the hand pointing down behind the box's -y face; "short" where the box's +y
-face starts within 10 cm of the table edge, else "long"). Per kind: success, box
+face starts within 10 cm of the table edge, else "long") and "demo" (a state along a
+scripted push-turn-grasp). Per kind: success, box
 lifted (lowest corner 4 cm up), fingers closed at some point, the median closest
 TCP-to-box distance, the hand low behind the box at some point (the TCP behind the -y face,
 within the box's x extent, at most 2 cm above its top, the box level on the table: where a hand
@@ -43,20 +44,21 @@ def probe(
         grasp = env.object_pos() + (env.half_size[:, 1:2] - 0.025) * box_y_axis
         grasp_offset = np.linalg.norm(env.tcp_pos() - grasp, axis=1)
         if helped:
-            closed = env.finger_target == 0.0
+            place = {p: env.start_place == START_PLACES.index(p) for p in START_PLACES}
+            push, setback, demo = place["push"], place["setback"], place["demo"]
+            closed = (env.finger_target == 0.0) & ~demo
             edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-            push = env.start_place == START_PLACES.index("push")
-            setback = env.start_place == START_PLACES.index("setback")
-            near = ~closed & ~setback & ~push & (grasp_offset < 0.03)
+            near = ~closed & ~setback & ~push & ~demo & (grasp_offset < 0.03)
             face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
             short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge
             kinds = {
                 "closed": closed,
                 "open_near": near,
-                "open_far": ~closed & ~near & ~setback & ~push,
+                "open_far": ~closed & ~near & ~setback & ~push & ~demo,
                 "setback": setback,
                 "push_short": push & short,
                 "push_long": push & ~short,
+                "demo": demo,
             }
         else:
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}

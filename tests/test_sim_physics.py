@@ -6,7 +6,7 @@ import pytest
 from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import task_config
 from privreal.tasks.env import SIDE_GRASP_ROT, START_PLACES, BoxEnv
-from privreal.tasks.scripted import toward
+from privreal.tasks.scripted import demo_states, toward
 
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 
@@ -301,6 +301,7 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
         pregrasp_start_fraction=1.0,
         pregrasp_push_progress=(0.0, 0.0),
         pregrasp_push_unturn_rad=0.0,
+        pregrasp_demo_episodes=0,
     )
     cfg = cfg.replace(privileges=privileges)
     n = 48
@@ -342,6 +343,39 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
     assert np.mean(moved > 0.1) >= 0.8, moved
     assert np.max(table_force) < 1.0
+
+
+def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
+    """Stage 2: "demo" starts are states of successful scripted push-turn-grasp rollouts
+    (stage 3 physics), under stage 3's rules. Restored at rest with their rollout's box,
+    they are physically consistent: held still for 0.4 s, no box moves 1 cm, and every box
+    that starts lifted 5 cm (in the fingers) is still lifted. Some start on the table."""
+    import dataclasses
+
+    cfg = task_config("push-grasp")
+    pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0, pregrasp_demo_episodes=16)
+    cfg = cfg.replace(privileges=pc)
+    n = 64
+    env = BoxEnv(cfg, n, seed=1, nthread=1, help_starts=True)
+    env.set_privileges(2, 0.0, 0.4, 0)
+    env.reset(np.arange(n))
+    demo = env.start_place == START_PLACES.index("demo")
+    assert demo.sum() >= 8 and np.all(env.stage[demo] == 3)
+    states = demo_states(task_config("push-grasp"), 16)
+    for i in np.flatnonzero(demo):  # each one is a recorded state, its box size that run's
+        row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))
+        np.testing.assert_allclose(env._qpos[i], states.qpos[row], atol=1e-12)
+        np.testing.assert_allclose(env.half_size[i], states.half_size[row], atol=1e-12)
+    lifted = env.lowest_corner_z() > TABLE_TOP_Z + 0.05
+    assert (demo & lifted).any() and (demo & ~lifted).any()
+    box0 = env.object_pos().copy()
+    for _ in range(10):
+        action = np.zeros((n, 9))
+        action[:, 6] = np.where(env.finger_target < 0.02, -1.0, 1.0)  # keep the grip
+        env.step(action)
+    moved = np.linalg.norm(env.object_pos() - box0, axis=1)
+    assert np.max(moved[demo]) < 0.01, moved[demo]
+    assert np.all(env.lowest_corner_z()[demo & lifted] > TABLE_TOP_Z + 0.05)
 
 
 def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_the_side_grasp():

@@ -185,6 +185,13 @@ class PrivilegeConfig:
     # U(0, 1) x this angle about the box's x axis x their share of the start height (none at
     # the grasp's), rad: the way back from a push to the side grasp.
     pregrasp_approach_turn_rad: float = math.pi / 2
+    # Stages 2 and 3, push-grasp: place "demo", a state drawn uniformly along the successful
+    # rollouts of the scripted push-turn-grasp (`tasks/scripted.py`, stage 3) from this many
+    # ordinary starts (0: no such place), at rest, with the box and gains of that rollout's
+    # draw. A reverse curriculum along a whole solution, ordinary start included: the
+    # place-by-place starts above taught the links near the grasp (closed 12/12, open near
+    # 3/7) but never the one from the push to the side grasp (docs/RESULTS.md).
+    pregrasp_demo_episodes: int = 64
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

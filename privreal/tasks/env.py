@@ -14,7 +14,7 @@ import numpy as np
 from privreal.privileges import gate_open, virtual_force
 from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
-from privreal.tasks.config import TaskConfig
+from privreal.tasks.config import PrivilegeConfig, TaskConfig
 
 OBS_LAYOUT = (  # name, size: the policy observation, in order
     ("arm_q", 7),
@@ -43,7 +43,7 @@ PREGRASP_BOX_POSES = 16  # box poses per pre-grasp start place
 PREGRASP_POSES = 32  # open-hand candidate poses per box pose, solved once by IK
 # Where an episode starts: 0 the ordinary start (what play and the curriculum count), then the
 # training-only pre-grasp start places (`BoxEnv._start_helped`).
-START_PLACES = ("ordinary", "through", "edge", "setback", "push")
+START_PLACES = ("ordinary", "through", "edge", "setback", "push", "demo")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,6 +180,12 @@ class BoxEnv:
             if help_starts and cfg.privileges.pregrasp_start_fraction > 0
             else {}
         )
+        self._demos = None  # scripted demonstration states (push-grasp's "demo" place)
+        if self._pregrasp and cfg.privileges.pregrasp_demo_episodes and not cfg.scene.walls:
+            from privreal.tasks.scripted import demo_states  # it drives a BoxEnv: no cycle
+
+            stage3 = cfg.replace(privileges=PrivilegeConfig())  # one cache entry per physics
+            self._demos = demo_states(stage3, cfg.privileges.pregrasp_demo_episodes)
         # When recording, the last step before any reset: arm+finger positions at every
         # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3),
         # the arm's signed distance to the object (N,) m (capped at ARM_DISTANCE_CUTOFF_M).
@@ -339,8 +345,9 @@ class BoxEnv:
         "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
         only, and only if the force may draw the box toward the hand: not
         `force_push_only`): the edge place's grasp pose, open, with the box set back along
-        -y by U(`pregrasp_setback_m`). With `pregrasp_without_force`, the other places get
-        stage 3's rules in stage 2."""
+        -y by U(`pregrasp_setback_m`). Place "demo" (stages 2 and 3, push-grasp): a state
+        along a scripted push-turn-grasp rollout (`_start_demo`). With
+        `pregrasp_without_force`, the places but "setback" get stage 3's rules in stage 2."""
         pc = self.cfg.privileges
         places = [
             p
@@ -350,37 +357,58 @@ class BoxEnv:
         ]
         if stage == 2 and "edge" in places and not pc.force_push_only:
             places.append("setback")
+        if stage >= 2 and self._demos is not None:
+            places.append("demo")
         chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
         if not places or not len(chosen):
             return
         pick = self.rng.integers(len(places), size=len(chosen))
         for j, place in enumerate(places):
             sel = chosen[pick == j]
-            bank = self._pregrasp["edge" if place == "setback" else place]
-            n = len(sel)
-            box = self.rng.integers(len(bank.box_poses), size=n)
-            closed = self.rng.uniform(size=n) < pc.pregrasp_closed_fraction
-            open_q = np.array(
-                [bank.open_q[b][self.rng.integers(len(bank.open_q[b]))] for b in box]
-            ).reshape(n, 7)
-            xy = bank.box_poses[box, :2]
-            if place == "setback":
-                closed[:], open_q = False, bank.grasp_q[box]
-                xy = xy - np.outer(self.rng.uniform(*pc.pregrasp_setback_m, size=n), [0, 1])
-            if bank.grasp_q is None:
-                closed[:] = False
-                q_arm = open_q
+            if place == "demo":
+                self._start_demo(sel)
             else:
-                q_arm = np.where(closed[:, None], bank.grasp_q[box], open_q)
-            self._set_poses(sel, q_arm, xy, bank.box_poses[box, 2])
-            grip = sel[closed]
-            q = self._qpos[grip]
-            q[:, self._finger_qadr] = self.half_size[grip, 2:3]  # each finger on the box
-            self._qpos[grip] = q
-            self.finger_target[grip] = 0.0  # as after a close command: squeezing
+                self._start_at(sel, place)
             self.start_place[sel] = START_PLACES.index(place)
             if stage == 2 and place != "setback" and pc.pregrasp_without_force:
                 self.stage[sel] = 3  # stage 3's rules: no force (the table is the same)
+
+    def _start_at(self, sel: np.ndarray, place: str) -> None:
+        """Envs `sel` at one of `place`'s bank poses (see `_start_helped`)."""
+        pc = self.cfg.privileges
+        bank = self._pregrasp["edge" if place == "setback" else place]
+        n = len(sel)
+        box = self.rng.integers(len(bank.box_poses), size=n)
+        closed = self.rng.uniform(size=n) < pc.pregrasp_closed_fraction
+        open_q = np.array(
+            [bank.open_q[b][self.rng.integers(len(bank.open_q[b]))] for b in box]
+        ).reshape(n, 7)
+        xy = bank.box_poses[box, :2]
+        if place == "setback":
+            closed[:], open_q = False, bank.grasp_q[box]
+            xy = xy - np.outer(self.rng.uniform(*pc.pregrasp_setback_m, size=n), [0, 1])
+        if bank.grasp_q is None:
+            closed[:] = False
+            q_arm = open_q
+        else:
+            q_arm = np.where(closed[:, None], bank.grasp_q[box], open_q)
+        self._set_poses(sel, q_arm, xy, bank.box_poses[box, 2])
+        grip = sel[closed]
+        q = self._qpos[grip]
+        q[:, self._finger_qadr] = self.half_size[grip, 2:3]  # each finger on the box
+        self._qpos[grip] = q
+        self.finger_target[grip] = 0.0  # as after a close command: squeezing
+
+    def _start_demo(self, sel: np.ndarray) -> None:
+        """Envs `sel` at states drawn uniformly from the scripted demonstrations, with the
+        box size, mass, friction and actuator gains of the demonstration's draw, at rest."""
+        d = self._demos
+        k = self.rng.integers(len(d.qpos), size=len(sel))
+        self._set_object_params(sel, d.half_size[k], d.mass_kg[k], d.friction_scale[k])
+        self._set_gains(sel, d.gain_scale[k])
+        self._qpos[sel] = d.qpos[k]
+        self._qvel[sel] = 0.0
+        self.finger_target[sel] = d.finger_target[k]
 
     def _randomize(self, ids: np.ndarray) -> None:
         """Named events; distributions in RandomizationConfig. Records what was drawn."""
@@ -398,11 +426,7 @@ class BoxEnv:
         offsets = u(r.joint_offset_rad * k, (7,))
 
         self._set_object_params(ids, size, self._nominal["mass"] * mass_scale, friction_scale)
-        kp = self._nominal["kp"] * gain_scale
-        kv = self._nominal["kv"] * gain_scale
-        self._gainprm[ids, :7, 0] = kp
-        self._biasprm[ids, :7, 1] = -kp
-        self._biasprm[ids, :7, 2] = -kv
+        self._set_gains(ids, gain_scale)
         arm = np.clip(self._home_q + offsets, self._arm_range[:, 0], self._arm_range[:, 1])
         self._set_poses(ids, arm, xy, yaw)
         for row, i in enumerate(ids):
@@ -436,6 +460,13 @@ class BoxEnv:
             )
         if friction_scale is not None:
             self._geom_friction[ids, g] = self._nominal["friction"] * friction_scale[:, None]
+
+    def _set_gains(self, ids: np.ndarray, gain_scale: np.ndarray) -> None:
+        """Per-env arm actuator gains: the nominal kp and kv times `gain_scale` (n, 7)."""
+        kp = self._nominal["kp"] * gain_scale
+        self._gainprm[ids, :7, 0] = kp
+        self._biasprm[ids, :7, 1] = -kp
+        self._biasprm[ids, :7, 2] = -self._nominal["kv"] * gain_scale
 
     def _set_poses(
         self, ids: np.ndarray, arm_q: np.ndarray, xy: np.ndarray, yaw: np.ndarray

@@ -1,17 +1,20 @@
-"""A scripted pick-and-lift policy in the env's own action space (reference and fixture).
+"""Scripted policies in the env's own action space (references, fixtures, demonstrations).
 
-It reads only the policy observation, so it drives exactly the code path a trained policy
-does (observe -> act -> clip -> IK -> physics). It solves the task on a small cube that fits
-the gripper from above (`cube_config`), not on the 10 cm wide box.
+They drive exactly the code path a trained policy does (act -> clip -> IK -> physics).
+`pick_and_lift` reads only the policy observation and solves the task on a small cube that
+fits the gripper from above (`cube_config`), not on the 10 cm wide box. `push_turn_grasp`
+solves the real push-grasp in stage 3 from about a quarter of the default starts
+(docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
 """
 
 import dataclasses
+import functools
 
 import numpy as np
 
-from privreal.sim.scene import SceneConfig
+from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import ControlConfig, TaskConfig, task_config
-from privreal.tasks.env import OBS_LAYOUT, TOP_DOWN_ROT, rotation_error
+from privreal.tasks.env import OBS_LAYOUT, SIDE_GRASP_ROT, TOP_DOWN_ROT, BoxEnv, rotation_error
 
 
 def _slices() -> dict[str, slice]:
@@ -75,3 +78,117 @@ def pick_and_lift(obs: np.ndarray) -> np.ndarray:
     action[:, 0:6] = toward(obs, target, TOP_DOWN_ROT)
     action[:, 6] = np.where(closing, -1.0, 1.0)
     return action
+
+
+# Pointing down with the fingers along y: the side grasp turned 90 deg about x.
+PUSH_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]) @ SIDE_GRASP_ROT
+
+
+def push_turn_grasp(env: BoxEnv) -> dict:
+    """Run the push-turn-grasp script in env 0 (already reset) until its end or the episode's.
+
+    From the env's start: turn to pointing down (fingers closed) behind the box's -y face,
+    push it until it overhangs the +y table edge by about 4 cm, back off and rise, turn back
+    for the side grasp beyond the edge, go down, move in 2.5 cm, close, lift to the goal.
+    Each move ends when the TCP is within 8 mm and 0.05 rad of its target or after a step
+    budget. It reads the box once per move and ignores its yaw. Returns success (bool), the
+    control steps used, the box's overhang after the push (m) and `qpos` (T, nq): the full
+    state before each step up to the first success (all steps if none), with
+    `finger_target` (T,) m."""
+    cfg = env.cfg
+    edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+    half_y, mid = env.half_size[0, 1], TABLE_TOP_Z + env.half_size[0, 2]
+    obs, _ = env.observe()
+    state = {"obs": obs, "success": False, "qpos": [], "finger_target": []}
+
+    def move(target, rot, grip, budget):
+        for i in range(budget):
+            tcp_rot = env._site_xmat[0, env._tcp_site].reshape(1, 3, 3)
+            near = np.linalg.norm(env.tcp_pos()[0] - target) < 0.008
+            if i > 3 and near and np.linalg.norm(rotation_error(tcp_rot, rot)) < 0.05:
+                return
+            action = np.zeros((1, 9))
+            action[:, :6] = toward(state["obs"], np.asarray(target, dtype=float)[None], rot)
+            action[0, 6] = grip
+            state["qpos"].append(env._qpos[0].copy())
+            state["finger_target"].append(float(env.finger_target[0]))
+            result = env.step(action)
+            state["obs"] = result.obs
+            if result.success[0]:
+                state["success"] = True
+                raise StopIteration
+            if result.terminated[0] or result.truncated[0]:
+                raise StopIteration
+
+    box = env.object_pos()[0].copy()
+    pushed = box
+    try:
+        behind = box[1] - half_y - 0.04
+        move((box[0], behind, mid + 0.12), PUSH_ROT, -1, 60)
+        move((box[0], behind, mid), PUSH_ROT, -1, 30)
+        push_to = edge + 0.04 - 2 * half_y - 0.026  # the TCP's y for a 4 cm overhang
+        move((env.object_pos()[0, 0], push_to, mid), PUSH_ROT, -1, 80)
+        pushed = env.object_pos()[0].copy()
+        move((pushed[0], push_to - 0.02, mid), PUSH_ROT, -1, 6)
+        move((pushed[0], push_to - 0.02, mid + 0.12), PUSH_ROT, -1, 25)
+        box = env.object_pos()[0].copy()
+        end = box[1] + half_y
+        move((box[0], end + 0.06, mid + 0.12), SIDE_GRASP_ROT, 1, 50)
+        move((box[0], end + 0.06, mid), SIDE_GRASP_ROT, 1, 30)
+        move((box[0], end - 0.025, mid), SIDE_GRASP_ROT, 1, 25)
+        move((box[0], end - 0.025, mid), SIDE_GRASP_ROT, -1, 15)
+        move((box[0], end - 0.025, 0.2), SIDE_GRASP_ROT, -1, 30)
+        move(env.goal[0], SIDE_GRASP_ROT, -1, 60)
+    except StopIteration:
+        pass
+    return {
+        "success": state["success"],
+        "steps": len(state["qpos"]),
+        "overhang_m": round(float(pushed[1] + half_y - edge), 3),
+        "qpos": np.array(state["qpos"]),
+        "finger_target": np.array(state["finger_target"]),
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class DemoStates:
+    """States along the successful `push_turn_grasp` rollouts: per state s, the full
+    `qpos` (S, nq) and the finger target (S,) m; per state, its rollout's draws: box half
+    extents (S, 3) m, mass (S,) kg, friction and actuator gain scales (S,), (S, 7)."""
+
+    qpos: np.ndarray
+    finger_target: np.ndarray
+    half_size: np.ndarray
+    mass_kg: np.ndarray
+    friction_scale: np.ndarray
+    gain_scale: np.ndarray
+
+
+@functools.lru_cache(maxsize=4)
+def demo_states(cfg: TaskConfig, episodes: int) -> DemoStates | None:
+    """Run `push_turn_grasp` from `episodes` ordinary starts (seeds 0..episodes-1, stage 3,
+    the cfg's randomization; its privileges unused) and keep the successful rollouts'
+    states; None if none succeeded (as with randomization "none": the script fails from
+    the nominal pose). The same states for every training seed; cached per process."""
+    parts = []
+    for seed in range(episodes):
+        env = BoxEnv(cfg, 1, seed=seed, nthread=1, help_starts=False)
+        env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
+        env.reset(np.array([0]))
+        drawn = env.randomization_drawn[0]
+        run = push_turn_grasp(env)
+        if run["success"]:
+            n = len(run["qpos"])
+            parts.append(
+                (
+                    run["qpos"],
+                    run["finger_target"],
+                    np.tile(drawn["object_half_size_m"], (n, 1)),
+                    np.full(n, drawn["object_mass_kg"]),
+                    np.full(n, drawn["friction_scale"]),
+                    np.tile(drawn["actuator_gain_scale"], (n, 1)),
+                )
+            )
+    if not parts:
+        return None
+    return DemoStates(*(np.concatenate(column) for column in zip(*parts, strict=True)))
