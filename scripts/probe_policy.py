@@ -2,17 +2,17 @@
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
 
-Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-grasp
-starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
+Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-
+grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
 further off, in stage 2 "setback" (the hand at the edge, the box set back), and in stages 2
 and 3 "push" (the hand pointing down behind the box's -y face; "short" where the box's +y
 face starts within 10 cm of the table edge, else "long") and "demo" (a state along a
-scripted push-turn-grasp). Per kind: success, box
-lifted (lowest corner 4 cm up), fingers closed at some point, the median closest
-TCP-to-box distance, the hand low behind the box at some point (the TCP behind the -y face,
-within the box's x extent, at most 2 cm above its top, the box level on the table: where a hand
-push starts), the box moved more than 10 cm in x-y, and the fraction of steps with the gate
-open. One JSON object on stdout.
+scripted push-turn-grasp: before the box overhangs the edge, overhanging, or in the hand).
+Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
+median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
+behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
+the table: where a hand push starts), the box moved more than 10 cm in x-y, and the fraction
+of steps with the gate open. One JSON object on stdout.
 """
 
 import argparse
@@ -51,6 +51,8 @@ def probe(
             near = ~closed & ~setback & ~push & ~demo & (grasp_offset < 0.03)
             face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
             short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge
+            overhangs = face_y > edge  # a demo start after the push
+            lifted0 = env.lowest_corner_z() > TABLE_TOP_Z + 0.02  # a demo start in the hand
             kinds = {
                 "closed": closed,
                 "open_near": near,
@@ -58,7 +60,9 @@ def probe(
                 "setback": setback,
                 "push_short": push & short,
                 "push_long": push & ~short,
-                "demo": demo,
+                "demo_before_edge": demo & ~overhangs & ~lifted0,
+                "demo_at_edge": demo & overhangs & ~lifted0,
+                "demo_lifted": demo & lifted0,
             }
         else:
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}

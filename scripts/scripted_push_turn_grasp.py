@@ -7,8 +7,8 @@ push it until it overhangs the +y table edge by about 4 cm, back off and rise, t
 the side grasp beyond the edge, go down, move in 2.5 cm, close, lift to the goal. Each move
 ends when the TCP is within 8 mm and 0.05 rad of its target or after a step budget. It reads
 the box once per move and ignores its yaw, so it is a lower bound on what a policy can do.
-Prints one JSON object: the success rate, and per episode success, the control steps the
-script used and the box's overhang after the push.
+Prints one JSON object: the success rate, and per episode success, the control steps to
+the success (or to the script's end) and the box's overhang after the push.
 """
 
 import argparse
