@@ -2,12 +2,12 @@
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
 
-Start kinds: ordinary (what `play` and the curriculum count), and the training-only pre-
-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point), open
-further off, in stage 2 "setback" (the hand at the edge, the box set back), and in stages 2
-and 3 "push" (the hand pointing down behind the box's -y face; "short" where the box's +y
-face starts within 10 cm of the table edge, else "long") and "demo" (a state along a
-scripted push-turn-grasp: before the box overhangs the edge, overhanging, or in the hand).
+Start kinds: ordinary (what `play` and the curriculum count), and the training-only
+pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point),
+open further off, in stage 2 "setback" (the hand at the edge, the box set back), and in
+stages 2 and 3 "push" (the hand pointing down behind the box's -y face; "short" where the
+box's +y face starts within 10 cm of the table edge, else "long") and "demo" (a state along
+a scripted push-turn-grasp: before the box overhangs the edge, overhanging, or in the hand).
 Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
