@@ -346,8 +346,8 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
 
 
 def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
-    """Stage 2: "demo" starts are states of successful scripted push-turn-grasp rollouts
-    (stage 3 physics), under stage 3's rules. Restored at rest with their rollout's box,
+    """Stage 2: half the pre-grasp starts are "demo" starts, states of successful scripted
+    push-turn-grasp rollouts (stage 3 physics), under stage 3's rules. Restored at rest with their rollout's box,
     they are physically consistent: held still for 0.4 s, no box moves 1 cm, and every box
     that starts lifted 5 cm (in the fingers) is still lifted. Some start on the table."""
     import dataclasses
@@ -360,7 +360,8 @@ def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     env.set_privileges(2, 0.0, 0.4, 0)
     env.reset(np.arange(n))
     demo = env.start_place == START_PLACES.index("demo")
-    assert demo.sum() >= 8 and np.all(env.stage[demo] == 3)
+    assert 22 <= demo.sum() <= 42, "half the starts (pregrasp_demo_share), 3 places the rest"
+    assert np.all(env.stage[demo] == 3)
     states = demo_states(task_config("push-grasp"), 16)
     for i in np.flatnonzero(demo):  # each one is a recorded state, its box size that run's
         row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))

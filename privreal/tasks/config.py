@@ -192,6 +192,11 @@ class PrivilegeConfig:
     # place-by-place starts above taught the links near the grasp (closed 12/12, open near
     # 3/7) but never the one from the push to the side grasp (docs/RESULTS.md).
     pregrasp_demo_episodes: int = 64
+    # The share of pre-grasp starts at "demo" where it is valid; the other places share the
+    # rest evenly. Demo states cover every link; at an even share (1/4 in stage 2) about one
+    # episode per iteration started after the push, and 0.2 of demo starts succeeded (the
+    # ones already holding the box) over 9M steps (docs/RESULTS.md).
+    pregrasp_demo_share: float = 0.5
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 

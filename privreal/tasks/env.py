@@ -339,9 +339,10 @@ class BoxEnv:
 
     def _start_helped(self, ids: np.ndarray, stage: int, delta_r: float) -> None:
         """Put a `pregrasp_start_fraction` of `ids` into a start place valid at this stage
-        and delta_r (uniform over places, then over the place's box poses); of those,
-        `pregrasp_closed_fraction` at the grasp pose with the fingers touching the box and
-        commanded closed, the others open at one of the box pose's open-hand poses. Place
+        and delta_r (evenly over places but "demo", which gets `pregrasp_demo_share`, then
+        over the place's box poses); of those, `pregrasp_closed_fraction` at the grasp pose
+        with the fingers touching the box and commanded closed, the others open at one of
+        the box pose's open-hand poses. Place
         "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
         only, and only if the force may draw the box toward the hand: not
         `force_push_only`): the edge place's grasp pose, open, with the box set back along
@@ -362,7 +363,12 @@ class BoxEnv:
         chosen = ids[self.rng.uniform(size=len(ids)) < pc.pregrasp_start_fraction]
         if not places or not len(chosen):
             return
-        pick = self.rng.integers(len(places), size=len(chosen))
+        if "demo" in places and len(places) > 1:
+            share = np.full(len(places), (1.0 - pc.pregrasp_demo_share) / (len(places) - 1))
+            share[places.index("demo")] = pc.pregrasp_demo_share
+            pick = self.rng.choice(len(places), size=len(chosen), p=share)
+        else:  # even: the draws of runs without demo starts, as before them
+            pick = self.rng.integers(len(places), size=len(chosen))
         for j, place in enumerate(places):
             sel = chosen[pick == j]
             if place == "demo":
