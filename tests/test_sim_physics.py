@@ -347,9 +347,10 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
 
 def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     """Stage 2: half the pre-grasp starts are "demo" starts, states of successful scripted
-    push-turn-grasp rollouts (stage 3 physics), under stage 3's rules. Restored at rest with their rollout's box,
-    they are physically consistent: held still for 0.4 s, no box moves 1 cm, and every box
-    that starts lifted 5 cm (in the fingers) is still lifted. Some start on the table."""
+    push-turn-grasp rollouts (stage 3 physics), under stage 3's rules. Restored at rest
+    with their rollout's box, they are physically consistent: held still for 0.4 s, no box
+    moves 1 cm, and every box that starts lifted 5 cm (in the fingers) is still lifted.
+    Some start on the table."""
     import dataclasses
 
     cfg = task_config("push-grasp")
