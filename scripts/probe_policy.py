@@ -7,7 +7,8 @@ pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the gras
 open further off, in stage 2 "setback" (the hand at the edge, the box set back), and in
 stages 2 and 3 "push" (the hand pointing down behind the box's -y face; "short" where the
 box's +y face starts within 10 cm of the table edge, else "long") and "demo" (a state along
-a scripted push-turn-grasp: before the box overhangs the edge, overhanging, or in the hand).
+a scripted push-turn-grasp, by its control step in that rollout: about 0-150 turning and
+pushing, 150-220 rising and turning back beyond the edge, then down, in, close and lift).
 Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
@@ -23,7 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from privreal.sim.scene import TABLE_TOP_Z
+from privreal.tasks.config import PrivilegeConfig
 from privreal.tasks.env import START_PLACES, BoxEnv
+from privreal.tasks.scripted import demo_states
 from privreal.train import checkpoint
 
 
@@ -51,8 +54,14 @@ def probe(
             near = ~closed & ~setback & ~push & ~demo & (grasp_offset < 0.03)
             face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
             short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge
-            overhangs = face_y > edge  # a demo start after the push
-            lifted0 = env.lowest_corner_z() > TABLE_TOP_Z + 0.02  # a demo start in the hand
+            demo_step = np.full(episodes, -1)  # a demo start's control step in its rollout
+            if demo.any():
+                states = demo_states(
+                    cfg.replace(privileges=PrivilegeConfig()), cfg.privileges.pregrasp_demo_episodes
+                )
+                for i in np.flatnonzero(demo):
+                    row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))
+                    demo_step[i] = states.step[row]
             kinds = {
                 "closed": closed,
                 "open_near": near,
@@ -60,9 +69,10 @@ def probe(
                 "setback": setback,
                 "push_short": push & short,
                 "push_long": push & ~short,
-                "demo_before_edge": demo & ~overhangs & ~lifted0,
-                "demo_at_edge": demo & overhangs & ~lifted0,
-                "demo_lifted": demo & lifted0,
+                **{
+                    f"demo_steps_{lo}-{lo + 49}": demo & (demo_step >= lo) & (demo_step < lo + 50)
+                    for lo in range(0, 350, 50)
+                },
             }
         else:
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}

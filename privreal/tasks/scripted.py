@@ -153,11 +153,13 @@ def push_turn_grasp(env: BoxEnv) -> dict:
 @dataclasses.dataclass(frozen=True)
 class DemoStates:
     """States along the successful `push_turn_grasp` rollouts: per state s, the full
-    `qpos` (S, nq) and the finger target (S,) m; per state, its rollout's draws: box half
-    extents (S, 3) m, mass (S,) kg, friction and actuator gain scales (S,), (S, 7)."""
+    `qpos` (S, nq), the finger target (S,) m and its control step in its rollout (S,); per
+    state, its rollout's draws: box half extents (S, 3) m, mass (S,) kg, friction and
+    actuator gain scales (S,), (S, 7)."""
 
     qpos: np.ndarray
     finger_target: np.ndarray
+    step: np.ndarray
     half_size: np.ndarray
     mass_kg: np.ndarray
     friction_scale: np.ndarray
@@ -183,6 +185,7 @@ def demo_states(cfg: TaskConfig, episodes: int) -> DemoStates | None:
                 (
                     run["qpos"],
                     run["finger_target"],
+                    np.arange(n),
                     np.tile(drawn["object_half_size_m"], (n, 1)),
                     np.full(n, drawn["object_mass_kg"]),
                     np.full(n, drawn["friction_scale"]),
