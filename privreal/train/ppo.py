@@ -8,6 +8,10 @@ class PPOConfig:
     num_steps_per_env: int = 24
     hidden_dims: tuple[int, ...] = (256, 128, 64)
     learning_rate: float = 1e-3
+    # "adaptive": rsl-rl scales the rate to keep the KL per update near 0.01, between 1e-5 and
+    # 1e-2. The push-grasp run sat at 1e-5 to 2.3e-5 from 17.9M env steps on (docs/RESULTS.md).
+    # "fixed": learning_rate throughout, also after a resume from an adaptive run.
+    schedule: str = "adaptive"
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
     entropy_coef: float = 0.001  # 0.006 doubled every action std (0.5 -> 1.0) in 6M steps
@@ -35,7 +39,7 @@ class PPOConfig:
                 "entropy_coef": self.entropy_coef,
                 "gamma": self.gamma,
                 "lam": self.lam,
-                "schedule": "adaptive",
+                "schedule": self.schedule,
                 "desired_kl": 0.01,
                 "max_grad_norm": 1.0,
                 "clip_param": 0.2,

@@ -45,6 +45,7 @@ METRICS_COLUMNS = (
     "curriculum_success_rate",
     "helped_success_rate",
     *(f"{place}_start_success_rate" for place in START_PLACES[1:]),
+    "learning_rate",
 )
 
 
@@ -119,6 +120,10 @@ def train(s: TrainSettings) -> dict:
     env.step_count[:] = env.rng.integers(0, env.max_steps, size=env.num_envs)
     if resumed:
         runner.alg.load(resumed, None, strict=True)
+        if ppo.schedule == "fixed":  # the stored optimizer carries the adaptive rate
+            runner.alg.learning_rate = ppo.learning_rate
+            for group in runner.alg.optimizer.param_groups:
+                group["lr"] = ppo.learning_rate
         start, env_steps = resumed["infos"]["iteration"], resumed["infos"]["env_steps"]
         torch.set_rng_state(torch.tensor(resumed["infos"]["rng"]["torch"], dtype=torch.uint8))
         env.rng.bit_generator.state = resumed["infos"]["rng"]["numpy"]
@@ -190,6 +195,7 @@ def train(s: TrainSettings) -> dict:
             "collect_s": t1 - t0,
             "update_s": t2 - t1,
             "curriculum_success_rate": float("nan") if cur_rate is None else cur_rate,
+            "learning_rate": alg.learning_rate,  # after this iteration's update
         }
         episodes, successes = st["place_episodes"], st["place_successes"]
         row["success_rate"] = successes[0] / episodes[0] if episodes[0] else float("nan")
