@@ -1,6 +1,7 @@
 """Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
+        [--demo-only]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only
 pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point),
@@ -31,11 +32,24 @@ from privreal.train import checkpoint
 
 
 def probe(
-    path: Path, stage: int, delta_r: float, alpha: float | None, episodes: int, seed: int
+    path: Path,
+    stage: int,
+    delta_r: float,
+    alpha: float | None,
+    episodes: int,
+    seed: int,
+    demo_only: bool = False,
 ) -> dict:
-    """alpha: the virtual force's scale in stage 2 (None: its floor)."""
+    """alpha: the virtual force's scale in stage 2 (None: its floor). demo_only: every
+    pre-grasp start a demo start (from 64 scripted episodes if the checkpoint has none)."""
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
+    if demo_only:
+        demos = cfg.privileges.pregrasp_demo_episodes or PrivilegeConfig().pregrasp_demo_episodes
+        pc = dataclasses.replace(
+            cfg.privileges, pregrasp_demo_episodes=demos, pregrasp_demo_share=1.0
+        )
+        cfg = cfg.replace(privileges=pc)
     policy = checkpoint.policy_from_checkpoint(ckpt)
     out = {}
     for helped in (False, True):
@@ -134,10 +148,19 @@ def main() -> None:
     parser.add_argument("--alpha", type=float, default=None)
     parser.add_argument("--episodes", type=int, default=96)
     parser.add_argument("--seed", type=int, default=5)
+    parser.add_argument("--demo-only", action="store_true", help="pre-grasp starts: demo only")
     args = parser.parse_args()
     print(
         json.dumps(
-            probe(args.checkpoint, args.stage, args.delta_r, args.alpha, args.episodes, args.seed)
+            probe(
+                args.checkpoint,
+                args.stage,
+                args.delta_r,
+                args.alpha,
+                args.episodes,
+                args.seed,
+                args.demo_only,
+            )
         )
     )
 
