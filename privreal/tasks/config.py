@@ -190,12 +190,12 @@ class PrivilegeConfig:
     # ordinary starts (0: no such place), at rest, with the box and gains of that rollout's
     # draw. A reverse curriculum along a whole solution, ordinary start included: the
     # place-by-place starts above taught the links near the grasp (closed 12/12, open near
-    # 3/7) but never the one from the push to the side grasp (docs/RESULTS.md).
+    # 3/7) but never the one from the push to the side grasp. In 22M steps (session 9, at a
+    # learning rate of 1e-5 and then 1e-4) the policy still succeeded only from the
+    # script's last 75-100 steps, as before them (docs/RESULTS.md section 6).
     pregrasp_demo_episodes: int = 64
     # The share of pre-grasp starts at "demo" where it is valid; the other places share the
-    # rest evenly. Demo states cover every link; at an even share (1/4 in stage 2) about one
-    # episode per iteration started after the push, and 0.2 of demo starts succeeded (the
-    # ones already holding the box) over 9M steps (docs/RESULTS.md).
+    # rest evenly (as at 1/4 in stage 2, session 9's first 10M steps: same demo success).
     pregrasp_demo_share: float = 0.5
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
