@@ -92,9 +92,9 @@ def push_turn_grasp(env: BoxEnv) -> dict:
     for the side grasp beyond the edge, go down, move in 2.5 cm, close, lift to the goal.
     Each move ends when the TCP is within 8 mm and 0.05 rad of its target or after a step
     budget. It reads the box once per move and ignores its yaw. Returns success (bool), the
-    control steps used (to the success, if any), the box's overhang after the push (m) and `qpos` (T, nq): the full
-    state before each step up to the first success (all steps if none), with
-    `finger_target` (T,) m."""
+    control steps used (to the success, if any), the box's overhang after the push (m) and
+    `qpos` (T, nq): the full state before each step up to the first success (all steps if
+    none), with `finger_target` (T,) m."""
     cfg = env.cfg
     edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     half_y, mid = env.half_size[0, 1], TABLE_TOP_Z + env.half_size[0, 2]
