@@ -27,7 +27,6 @@ import numpy as np
 from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.config import PrivilegeConfig
 from privreal.tasks.env import START_PLACES, BoxEnv
-from privreal.tasks.scripted import demo_states
 from privreal.train import checkpoint
 
 
@@ -69,13 +68,9 @@ def probe(
             face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
             short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge
             demo_step = np.full(episodes, -1)  # a demo start's control step in its rollout
-            if demo.any():
-                states = demo_states(
-                    cfg.replace(privileges=PrivilegeConfig()), cfg.privileges.pregrasp_demo_episodes
-                )
-                for i in np.flatnonzero(demo):
-                    row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))
-                    demo_step[i] = states.step[row]
+            for i in np.flatnonzero(demo):  # the env's own demo states: find the restored one
+                row = np.argmin(np.abs(env._demos.qpos - env._qpos[i]).max(axis=1))
+                demo_step[i] = env._demos.step[row]
             kinds = {
                 "closed": closed,
                 "open_near": near,

@@ -342,12 +342,11 @@ class BoxEnv:
         and delta_r (evenly over places but "demo", which gets `pregrasp_demo_share`, then
         over the place's box poses); of those, `pregrasp_closed_fraction` at the grasp pose
         with the fingers touching the box and commanded closed, the others open at one of
-        the box pose's open-hand poses. Place
-        "push" (stages 2 and 3: the hand must push) starts open. Place "setback" (stage 2
-        only, and only if the force may draw the box toward the hand: not
-        `force_push_only`): the edge place's grasp pose, open, with the box set back along
-        -y by U(`pregrasp_setback_m`). Place "demo" (stages 2 and 3, push-grasp): a state
-        along a scripted push-turn-grasp rollout (`_start_demo`). With
+        the box pose's open-hand poses. Place "push" (stages 2 and 3: the hand must push)
+        starts open. Place "setback" (stage 2 only, and only if the force may draw the box
+        toward the hand: not `force_push_only`): the edge place's grasp pose, open, with the
+        box set back along -y by U(`pregrasp_setback_m`). Place "demo" (stages 2 and 3,
+        push-grasp): a state along a scripted push-turn-grasp rollout (`_start_demo`). With
         `pregrasp_without_force`, the places but "setback" get stage 3's rules in stage 2."""
         pc = self.cfg.privileges
         places = [
