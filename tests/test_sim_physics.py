@@ -652,3 +652,46 @@ def test_success_bounds_how_far_the_pads_press_into_the_box():
         return _side_grasp_with(env)
 
     assert grasp(0.004) and not grasp(0.0003)
+
+
+def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
+    """Stage 2, alpha 0.85 (5.1 N per axis), pre-grasp starts given the force, the hand held
+    still, the force commanded at full along +y then -y for 0.8 s. Boxes held between both
+    pads (closed starts) stay put in the hand with `force_off_while_grasped` (the default);
+    without it the force shifts them in the grip (2.7-4.1 mm here). Boxes not held still
+    slide under the force either way."""
+    import dataclasses
+
+    cfg = task_config("push-grasp", randomization="none")
+    n = 48
+    shift = {}
+    for off_while_grasped in (True, False):
+        pc = dataclasses.replace(
+            cfg.privileges,
+            pregrasp_start_fraction=1.0,
+            pregrasp_without_force=False,
+            pregrasp_demo_episodes=0,
+            force_off_while_grasped=off_while_grasped,
+        )
+        for direction in (1.0, -1.0):
+            env = BoxEnv(cfg.replace(privileges=pc), n, seed=3, nthread=1, help_starts=True)
+            env.set_privileges(2, 0.0, 0.85, 0)
+            env.reset(np.arange(n))
+            action = np.zeros((n, 9))
+            action[:, 6] = np.where(env.finger_target < 0.02, -1.0, 1.0)  # keep closed / open
+            for _ in range(3):  # let the closed fingers settle on the box
+                env.step(action)
+            held = np.all(env.pad_contacts() > 0, axis=1)
+            assert held.sum() >= 4
+            rel0, box0 = env.object_pos() - env.tcp_pos(), env.object_pos().copy()
+            action[:, 8] = direction
+            for _ in range(20):
+                env.step(action)
+            rel = env.object_pos() - env.tcp_pos()
+            assert np.all(np.all(env.pad_contacts() > 0, axis=1)[held]), "still held"
+            shift[off_while_grasped, direction] = np.linalg.norm((rel - rel0)[held, :2], axis=1)
+            slid = np.linalg.norm((env.object_pos() - box0)[~held, :2], axis=1)
+            assert np.median(slid) > 0.05, "boxes not held slide under the force"
+    for direction in (1.0, -1.0):
+        assert np.max(shift[True, direction]) < 5e-4, shift[True, direction]
+        assert np.min(shift[False, direction]) > 1.5e-3, shift[False, direction]
