@@ -35,8 +35,9 @@ def main(out: str, runs: list[str], from_m: float) -> None:
         ("progress", "stage + alpha/0.85; Delta_R"),
         ("gate_open_fraction", "gate open"),
         ("learning_rate", "learning rate (log)"),
+        ("kl", "KL per update (log)"),
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 19), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 21), sharex=True)
     for run_index, spec in enumerate(runs):
         label, path = spec.split("=", 1)
         color = f"C{run_index}"  # one colour per run in every panel
@@ -76,7 +77,7 @@ def main(out: str, runs: list[str], from_m: float) -> None:
             for x in switches:
                 ax.axvline(x, color=color, linestyle=":", linewidth=0.8)
             ax.set_ylabel(title, fontsize=8)
-            if key == "learning_rate":
+            if key in ("learning_rate", "kl"):
                 ax.set_yscale("log")
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("env steps (millions); dotted: curriculum changes")

@@ -221,25 +221,31 @@ def test_play_video_renders_offscreen(trained, tmp_path):
 
 
 def test_a_fixed_learning_rate_holds_after_resuming_from_an_adaptive_run(trained, tmp_path):
-    """metrics.csv logs the rate after each update; a checkpoint whose stored PPO settings say
-    "fixed" resumes at its learning_rate, not at the rate its adaptive optimizer carries."""
+    """metrics.csv logs the rate after each update and the update's KL; a checkpoint whose
+    stored PPO settings say "fixed" resumes at its learning_rate, not at the rate its
+    adaptive optimizer carries, and a larger fixed rate moves the policy further."""
     import torch
 
     with open(trained / "metrics.csv") as f:
         adaptive = [float(r["learning_rate"]) for r in csv.DictReader(f)]
     assert all(1e-5 <= lr <= 1e-2 for lr in adaptive)
-    ckpt = torch.load(trained / "checkpoint.pt", weights_only=False)
-    ckpt["optimizer_state_dict"]["param_groups"][0]["lr"] = 1e-5  # an adaptive run's floor
-    ckpt["infos"]["ppo"].update(schedule="fixed", learning_rate=3e-4)
-    torch.save(ckpt, tmp_path / "fixed.pt")
-    out = tmp_path / "run"
-    args = ["--num-envs", "8", "--iterations", "4", "--eval-interval", "100", "--out", str(out)]
-    result = run("train", *args, "--resume", str(tmp_path / "fixed.pt"))
-    assert result.returncode == 0, result.stderr
-    with open(out / "metrics.csv") as f:
-        rows = list(csv.DictReader(f))
-    assert [int(r["iteration"]) for r in rows] == [2, 3]
-    assert all(float(r["learning_rate"]) == 3e-4 for r in rows)
+    kl = {}
+    for rate in (1e-6, 3e-3):
+        ckpt = torch.load(trained / "checkpoint.pt", weights_only=False)
+        ckpt["optimizer_state_dict"]["param_groups"][0]["lr"] = 1e-5  # an adaptive run's floor
+        ckpt["infos"]["ppo"].update(schedule="fixed", learning_rate=rate)
+        torch.save(ckpt, tmp_path / "fixed.pt")
+        out = tmp_path / f"run_{rate}"
+        args = ["--num-envs", "8", "--iterations", "4", "--eval-interval", "100", "--out", str(out)]
+        result = run("train", *args, "--resume", str(tmp_path / "fixed.pt"))
+        assert result.returncode == 0, result.stderr
+        with open(out / "metrics.csv") as f:
+            rows = list(csv.DictReader(f))
+        assert [int(r["iteration"]) for r in rows] == [2, 3]
+        assert all(float(r["learning_rate"]) == rate for r in rows)
+        kl[rate] = [float(r["kl"]) for r in rows]
+    assert all(k >= 0 for k in kl[1e-6]), kl
+    assert min(kl[3e-3]) > 10 * max(kl[1e-6]), kl
 
 
 def test_resuming_over_metrics_from_before_a_column_keeps_the_rows_with_nan_there(tmp_path):

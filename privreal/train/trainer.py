@@ -46,6 +46,7 @@ METRICS_COLUMNS = (
     "helped_success_rate",
     *(f"{place}_start_success_rate" for place in START_PLACES[1:]),
     "learning_rate",
+    "kl",
 )
 
 
@@ -168,6 +169,7 @@ def train(s: TrainSettings) -> dict:
             alg.compute_returns(obs)
         t1 = time.perf_counter()
         losses = alg.update()
+        kl = _update_kl(alg)
         t2 = time.perf_counter()
         st = venv.stats
         env_steps += st["steps"]
@@ -196,6 +198,7 @@ def train(s: TrainSettings) -> dict:
             "update_s": t2 - t1,
             "curriculum_success_rate": float("nan") if cur_rate is None else cur_rate,
             "learning_rate": alg.learning_rate,  # after this iteration's update
+            "kl": kl,
         }
         episodes, successes = st["place_episodes"], st["place_successes"]
         row["success_rate"] = successes[0] / episodes[0] if episodes[0] else float("nan")
@@ -243,6 +246,20 @@ def train(s: TrainSettings) -> dict:
         "env_steps": env_steps,
         "curriculum": curriculum.state.to_dict(),
     }
+
+
+def _update_kl(alg) -> float:
+    """Mean KL(rollout policy || updated policy) over the rollout's samples, nats.
+
+    What the adaptive schedule steers (it aims at 0.01 per mini-batch; it reads it cumulated
+    over the epochs, so the rate it ends an update on is its lowest). The rollout's storage
+    is intact after `update`: clearing only rewinds its cursor."""
+    storage = alg.storage
+    with torch.inference_mode():
+        alg.actor(storage.observations.flatten(0, 1), stochastic_output=True)
+        new = alg.actor.output_distribution_params
+        old = tuple(p.flatten(0, 1) for p in storage.distribution_params)
+        return float(alg.actor.get_kl_divergence(old, new).mean())
 
 
 def _truncate_metrics(path: Path, start: int) -> None:
