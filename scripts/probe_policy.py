@@ -1,7 +1,7 @@
 """Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
-        [--demo-only]
+        [--demo-only] [--force-off-while-grasped]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only
 pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point),
@@ -13,8 +13,11 @@ pushing, 150-220 rising and turning back beyond the edge, then down, in, close a
 Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
-the table: where a hand push starts), the box moved more than 10 cm in x-y, and the fraction
-of steps with the gate open. One JSON object on stdout.
+the table: where a hand push starts), the box moved more than 10 cm in x-y, the fraction
+of steps with the gate open, and the steps with the box held (both pads within 3 mm) with
+the gate's share of them and the virtual force's mean component toward the TCP then (N).
+`--force-off-while-grasped` probes an older checkpoint under that rule. One JSON object on
+stdout.
 """
 
 import argparse
@@ -26,7 +29,7 @@ import numpy as np
 
 from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.config import PrivilegeConfig
-from privreal.tasks.env import START_PLACES, BoxEnv
+from privreal.tasks.env import GRASP_PAD_GAP_M, START_PLACES, BoxEnv
 from privreal.train import checkpoint
 
 
@@ -38,11 +41,16 @@ def probe(
     episodes: int,
     seed: int,
     demo_only: bool = False,
+    force_off_while_grasped: bool = False,
 ) -> dict:
     """alpha: the virtual force's scale in stage 2 (None: its floor). demo_only: every
-    pre-grasp start a demo start (from 64 scripted episodes if the checkpoint has none)."""
+    pre-grasp start a demo start (from 64 scripted episodes if the checkpoint has none).
+    force_off_while_grasped: turn that rule on whatever the checkpoint trained with."""
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
+    if force_off_while_grasped:
+        pc = dataclasses.replace(cfg.privileges, force_off_while_grasped=True)
+        cfg = cfg.replace(privileges=pc)
     if demo_only:
         demos = cfg.privileges.pregrasp_demo_episodes or PrivilegeConfig().pregrasp_demo_episodes
         pc = dataclasses.replace(
@@ -92,9 +100,17 @@ def probe(
         )
         closest = np.full(episodes, np.inf)
         gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
+        held_steps, held_gate, held_pull = (np.zeros(episodes) for _ in range(3))
         box0 = env.object_pos().copy()
         for _ in range(env.max_steps):
+            held = active & np.all(env.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
+            to_tcp = env.tcp_pos()[:, :2] - env.object_pos()[:, :2]
+            to_tcp /= np.linalg.norm(to_tcp, axis=1, keepdims=True) + 1e-9
             result = env.step(policy(obs))
+            held_steps += held
+            held_gate += held & env.gate
+            force = env._xfrc[:, env._obj_body, :2]
+            held_pull += held * np.sum(force * to_tcp, axis=1)
             obs = result.obs
             success |= result.success & active
             lifted |= (env.lowest_corner_z() > cfg.reward.lift_height_m) & active
@@ -125,6 +141,17 @@ def probe(
                 "hand_behind_low": float(behind_low[sel].mean()) if sel.any() else None,
                 "box_moved_10cm": float(moved[sel].mean()) if sel.any() else None,
                 "gate_open": float(gate_steps[sel].sum() / steps[sel].sum()) if sel.any() else None,
+                "held_steps": int(held_steps[sel].sum()),
+                "gate_open_while_held": (
+                    float(held_gate[sel].sum() / held_steps[sel].sum())
+                    if held_steps[sel].sum()
+                    else None
+                ),
+                "force_toward_tcp_while_held_n": (
+                    float(held_pull[sel].sum() / held_steps[sel].sum())
+                    if held_steps[sel].sum()
+                    else None
+                ),
             }
     return {
         "checkpoint": str(path),
@@ -144,6 +171,9 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=96)
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--demo-only", action="store_true", help="pre-grasp starts: demo only")
+    parser.add_argument(
+        "--force-off-while-grasped", action="store_true", help="that rule on, whatever trained"
+    )
     args = parser.parse_args()
     print(
         json.dumps(
@@ -155,6 +185,7 @@ def main() -> None:
                 args.episodes,
                 args.seed,
                 args.demo_only,
+                args.force_off_while_grasped,
             )
         )
     )
