@@ -1,7 +1,7 @@
 """Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
-        [--demo-only] [--force-off-while-grasped]
+        [--demo-only] [--force-only-on-resting-box]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only
 pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point),
@@ -16,7 +16,7 @@ behind the -y face, within the box's x extent, at most 2 cm above its top, the b
 the table: where a hand push starts), the box moved more than 10 cm in x-y, the fraction
 of steps with the gate open, and the steps with the box held (both pads within 3 mm) with
 the gate's share of them and the virtual force's mean component toward the TCP then (N).
-`--force-off-while-grasped` probes an older checkpoint under that rule. One JSON object on
+`--force-only-on-resting-box` probes an older checkpoint under that rule. One JSON object on
 stdout.
 """
 
@@ -41,15 +41,15 @@ def probe(
     episodes: int,
     seed: int,
     demo_only: bool = False,
-    force_off_while_grasped: bool = False,
+    force_only_on_resting_box: bool = False,
 ) -> dict:
     """alpha: the virtual force's scale in stage 2 (None: its floor). demo_only: every
     pre-grasp start a demo start (from 64 scripted episodes if the checkpoint has none).
-    force_off_while_grasped: turn that rule on whatever the checkpoint trained with."""
+    force_only_on_resting_box: turn that rule on whatever the checkpoint trained with."""
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
-    if force_off_while_grasped:
-        pc = dataclasses.replace(cfg.privileges, force_off_while_grasped=True)
+    if force_only_on_resting_box:
+        pc = dataclasses.replace(cfg.privileges, force_only_on_resting_box=True)
         cfg = cfg.replace(privileges=pc)
     if demo_only:
         demos = cfg.privileges.pregrasp_demo_episodes or PrivilegeConfig().pregrasp_demo_episodes
@@ -172,7 +172,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--demo-only", action="store_true", help="pre-grasp starts: demo only")
     parser.add_argument(
-        "--force-off-while-grasped", action="store_true", help="that rule on, whatever trained"
+        "--force-only-on-resting-box", action="store_true", help="that rule on, whatever trained"
     )
     args = parser.parse_args()
     print(
@@ -185,7 +185,7 @@ def main() -> None:
                 args.episodes,
                 args.seed,
                 args.demo_only,
-                args.force_off_while_grasped,
+                args.force_only_on_resting_box,
             )
         )
     )

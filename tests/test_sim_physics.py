@@ -657,7 +657,7 @@ def test_success_bounds_how_far_the_pads_press_into_the_box():
 def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
     """Stage 2, alpha 0.85 (5.1 N per axis), pre-grasp starts given the force, the hand held
     still, the force commanded at full along +y then -y for 0.8 s. Boxes held between both
-    pads (closed starts) stay put in the hand with `force_off_while_grasped` (the default);
+    pads (closed starts) stay put in the hand with `force_only_on_resting_box` (the default);
     without it the force shifts them in the grip (2.7-4.1 mm here). Boxes not held still
     slide under the force either way."""
     import dataclasses
@@ -665,13 +665,13 @@ def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
     cfg = task_config("push-grasp", randomization="none")
     n = 48
     shift = {}
-    for off_while_grasped in (True, False):
+    for resting_only in (True, False):
         pc = dataclasses.replace(
             cfg.privileges,
             pregrasp_start_fraction=1.0,
             pregrasp_without_force=False,
             pregrasp_demo_episodes=0,
-            force_off_while_grasped=off_while_grasped,
+            force_only_on_resting_box=resting_only,
         )
         for direction in (1.0, -1.0):
             env = BoxEnv(cfg.replace(privileges=pc), n, seed=3, nthread=1, help_starts=True)
@@ -689,9 +689,35 @@ def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
                 env.step(action)
             rel = env.object_pos() - env.tcp_pos()
             assert np.all(np.all(env.pad_contacts() > 0, axis=1)[held]), "still held"
-            shift[off_while_grasped, direction] = np.linalg.norm((rel - rel0)[held, :2], axis=1)
+            shift[resting_only, direction] = np.linalg.norm((rel - rel0)[held, :2], axis=1)
             slid = np.linalg.norm((env.object_pos() - box0)[~held, :2], axis=1)
             assert np.median(slid) > 0.05, "boxes not held slide under the force"
     for direction in (1.0, -1.0):
         assert np.max(shift[True, direction]) < 5e-4, shift[True, direction]
         assert np.min(shift[False, direction]) > 1.5e-3, shift[False, direction]
+
+
+@pytest.mark.parametrize("resting_only", [True, False])
+def test_the_virtual_force_does_not_push_a_box_in_the_air(resting_only):
+    """Stage 2, alpha 0.85, the hand pointing down 7 cm from the box's centre (inside the
+    gate's 25.5 cm), the box dropped from 5 cm above the table with the force at full along
+    +x (5.1 N): it falls straight with `force_only_on_resting_box`, and without it the force
+    carries it along x before it lands, 0.12 s later (10 cm here)."""
+    env = make_env(stage=2, delta_r=0.0, alpha=0.85, force_only_on_resting_box=resting_only)
+    q = env._qpos[0].copy()
+    q[env._obj_qadr + 2] += 0.05
+    env._qpos[0] = q
+    env.batch.forward(stage=1)
+    x0 = env.object_pos()[0, 0]
+    action = np.zeros((1, 9))
+    action[0, 7] = 1.0
+    airborne = 0
+    while env.lowest_corner_z()[0] > TABLE_TOP_Z + 0.01:
+        env.step(action)
+        airborne += 1
+        assert airborne < 10, "the box should land within 0.4 s"
+    moved = env.object_pos()[0, 0] - x0
+    if resting_only:
+        assert abs(moved) < 2e-3, moved
+    else:
+        assert moved > 0.02, moved

@@ -124,13 +124,13 @@ class PrivilegeConfig:
     # 12.6M steps with it on, stage 2 never succeeded from an ordinary start, the box having
     # nothing to stop it at the edge (docs/RESULTS.md).
     force_push_only: bool = False
-    # On: the force is off while both finger pads are within 3 mm of the object (a grasp),
-    # so a box the hand holds, the hand holds alone. Without it the stage-2 policy let the
-    # force press the box into its closed fingers: in every step with both pads on the box
-    # the gate was open and the force pointed at the TCP (2.0 N of 2.2 N), and cutting it
-    # there took stage-2 success from 0.41 to 0 (docs/RESULTS.md, section 7). One pad (a
-    # fingertip pushing) keeps it.
-    force_off_while_grasped: bool = True
+    # On: the force acts only on a box resting on the table (lowest corner under 1 cm above
+    # the top) and not held (both finger pads within 3 mm): a pushing aid, never a hold.
+    # Without it the stage-2 policy let the force press the box into its closed fingers (in
+    # every held step the gate was open, 2.0 N toward the TCP; cut while held, stage-2
+    # success fell from 0.53 to 0). With the hold cut alone it learned to carry the box on
+    # the back of the hand, the force pressing it there (docs/RESULTS.md, section 7).
+    force_only_on_resting_box: bool = True
     # Start-state help for training (off by default; `privreal train --pregrasp-fraction`):
     # this fraction of a training env's resets starts with the open hand turned 90 deg for a
     # side grasp of the box's +y end (fingers closing vertically), the box drawn like an

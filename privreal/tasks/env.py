@@ -39,7 +39,8 @@ CRITIC_EXTRAS = (("pad_contacts", 2), ("delta_r", 1), ("alpha", 1), ("gate", 1),
 TOP_DOWN_ROT = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 SIDE_GRASP_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 FALL_Z = TABLE_TOP_Z - 0.15  # an object this low has left the table: episode ends
-GRASP_PAD_GAP_M = 0.003  # both pads this near the object: grasped (no virtual force)
+GRASP_PAD_GAP_M = 0.003  # both pads this near the object: held (no virtual force)
+RESTING_GAP_M = 0.01  # lowest corner this near the table top: resting (virtual force allowed)
 PREGRASP_BOX_POSES = 16  # box poses per pre-grasp start place
 PREGRASP_POSES = 32  # open-hand candidate poses per box pose, solved once by IK
 # Where an episode starts: 0 the ordinary start (what play and the curriculum count), then the
@@ -667,8 +668,9 @@ class BoxEnv:
             gate_open(p_obj, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m, pc.delta_v_mps)
             & self._force_active()
         )
-        if pc.force_off_while_grasped:
-            self.gate &= ~np.all(self.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
+        if pc.force_only_on_resting_box:
+            held = np.all(self.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
+            self.gate &= (self.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M) & ~held
         scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
         scale = np.broadcast_to(scale, self.alpha.shape)
         away = p_obj - p_tcp if pc.force_push_only else None
