@@ -15,7 +15,9 @@ median closest TCP-to-box distance, the hand low behind the box at some point (t
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
 the table: where a hand push starts), the box moved more than 10 cm in x-y, the fraction
 of steps with the gate open, and the steps with the box held (both pads within 3 mm) with
-the gate's share of them and the virtual force's mean component toward the TCP then (N).
+the gate's share of them and the virtual force's mean component toward the TCP then (N),
+and the hand riding on the box (a pad within 1 mm of it, the TCP 4 cm or more above its
+centre, the box resting on the table) for 1 s or more, and the share of steps riding.
 `--force-only-on-resting-box` probes an older checkpoint under that rule. One JSON object on
 stdout.
 """
@@ -100,7 +102,7 @@ def probe(
         )
         closest = np.full(episodes, np.inf)
         gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
-        held_steps, held_gate, held_pull = (np.zeros(episodes) for _ in range(3))
+        held_steps, held_gate, held_pull, riding = (np.zeros(episodes) for _ in range(4))
         box0 = env.object_pos().copy()
         for _ in range(env.max_steps):
             held = active & np.all(env.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
@@ -128,6 +130,11 @@ def probe(
                 & (rot[:, 2, 2] > 0.9)  # level
             )
             moved |= active & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
+            riding += active & (
+                np.any(env.pad_object_distance() <= 0.001, axis=1)
+                & (env.tcp_pos()[:, 2] - env.object_pos()[:, 2] >= 0.04)
+                & (env.lowest_corner_z() < TABLE_TOP_Z + 0.01)
+            )
             gate_steps += active & env.gate
             steps += active
             active &= ~(result.terminated | result.truncated)
@@ -141,6 +148,8 @@ def probe(
                 "hand_behind_low": float(behind_low[sel].mean()) if sel.any() else None,
                 "box_moved_10cm": float(moved[sel].mean()) if sel.any() else None,
                 "gate_open": float(gate_steps[sel].sum() / steps[sel].sum()) if sel.any() else None,
+                "riding_1s": float(np.mean(riding[sel] >= 1.0 / env.dt)) if sel.any() else None,
+                "riding_steps": float(riding[sel].sum() / steps[sel].sum()) if sel.any() else None,
                 "held_steps": int(held_steps[sel].sum()),
                 "gate_open_while_held": (
                     float(held_gate[sel].sum() / held_steps[sel].sum())
