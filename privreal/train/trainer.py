@@ -252,8 +252,9 @@ def _update_kl(alg) -> float:
     """Mean KL(rollout policy || updated policy) over the rollout's samples, nats.
 
     What the adaptive schedule steers (it aims at 0.01 per mini-batch; it reads it cumulated
-    over the epochs, so the rate it ends an update on is its lowest). The rollout's storage
-    is intact after `update`: clearing only rewinds its cursor."""
+    over the epochs, so the rate it ends an update on is its lowest). The updated policy
+    includes the normalizer's update. The rollout's storage is intact after `update`:
+    clearing only rewinds its cursor."""
     storage = alg.storage
     with torch.inference_mode():
         alg.actor(storage.observations.flatten(0, 1), stochastic_output=True)
