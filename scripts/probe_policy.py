@@ -31,7 +31,7 @@ import numpy as np
 
 from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.config import PrivilegeConfig
-from privreal.tasks.env import GRASP_PAD_GAP_M, START_PLACES, BoxEnv
+from privreal.tasks.env import GRASP_PAD_GAP_M, RESTING_GAP_M, START_PLACES, BoxEnv
 from privreal.train import checkpoint
 
 
@@ -126,14 +126,14 @@ def probe(
                 (local[:, 1] < -half[:, 1])
                 & (np.abs(local[:, 0]) < half[:, 0])
                 & (local[:, 2] < half[:, 2] + 0.02)
-                & (env.lowest_corner_z() < TABLE_TOP_Z + 0.01)
+                & (env.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M)
                 & (rot[:, 2, 2] > 0.9)  # level
             )
             moved |= active & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
             riding += active & (
                 np.any(env.pad_object_distance() <= 0.001, axis=1)
                 & (env.tcp_pos()[:, 2] - env.object_pos()[:, 2] >= 0.04)
-                & (env.lowest_corner_z() < TABLE_TOP_Z + 0.01)
+                & (env.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M)
             )
             gate_steps += active & env.gate
             steps += active
