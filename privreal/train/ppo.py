@@ -8,9 +8,11 @@ class PPOConfig:
     num_steps_per_env: int = 24
     hidden_dims: tuple[int, ...] = (256, 128, 64)
     learning_rate: float = 1e-3
-    # "adaptive": rsl-rl scales the rate to keep the KL per update near 0.01, between 1e-5 and
-    # 1e-2. The push-grasp run sat at 1e-5 to 2.3e-5 from 17.9M env steps on (docs/RESULTS.md).
-    # "fixed": learning_rate throughout, also after a resume from an adaptive run.
+    # "adaptive": rsl-rl rescales the rate at every mini-batch to keep the KL from the
+    # rollout's policy near 0.01, between 1e-5 and 1e-2; the rate an update ends on (saved,
+    # logged) is its lowest. The push-grasp run's updates held KL 0.014-0.024 at a few 1e-5
+    # (docs/RESULTS.md, section 7). "fixed": learning_rate throughout, also after a resume
+    # from an adaptive run.
     schedule: str = "adaptive"
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
