@@ -31,7 +31,7 @@ import numpy as np
 
 from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.config import PrivilegeConfig
-from privreal.tasks.env import GRASP_PAD_GAP_M, RESTING_GAP_M, START_PLACES, BoxEnv
+from privreal.tasks.env import START_PLACES, BoxEnv
 from privreal.train import checkpoint
 
 
@@ -105,7 +105,7 @@ def probe(
         held_steps, held_gate, held_pull, riding = (np.zeros(episodes) for _ in range(4))
         box0 = env.object_pos().copy()
         for _ in range(env.max_steps):
-            held = active & np.all(env.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
+            held = active & env.pads_hold()
             to_tcp = env.tcp_pos()[:, :2] - env.object_pos()[:, :2]
             to_tcp /= np.linalg.norm(to_tcp, axis=1, keepdims=True) + 1e-9
             result = env.step(policy(obs))
@@ -115,7 +115,7 @@ def probe(
             held_pull += held * np.sum(force * to_tcp, axis=1)
             obs = result.obs
             success |= result.success & active
-            lifted |= (env.lowest_corner_z() > cfg.reward.lift_height_m) & active
+            lifted |= (env.lowest_corner_z() > TABLE_TOP_Z + cfg.reward.lift_height_m) & active
             closing |= (env.finger_target < 0.02) & active
             gap = np.linalg.norm(env.object_pos() - env.tcp_pos(), axis=1)
             closest = np.where(active, np.minimum(closest, gap), closest)
@@ -126,14 +126,14 @@ def probe(
                 (local[:, 1] < -half[:, 1])
                 & (np.abs(local[:, 0]) < half[:, 0])
                 & (local[:, 2] < half[:, 2] + 0.02)
-                & (env.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M)
+                & env.box_resting()
                 & (rot[:, 2, 2] > 0.9)  # level
             )
             moved |= active & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
             riding += active & (
                 np.any(env.pad_object_distance() <= 0.001, axis=1)
                 & (env.tcp_pos()[:, 2] - env.object_pos()[:, 2] >= 0.04)
-                & (env.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M)
+                & env.box_resting()
             )
             gate_steps += active & env.gate
             steps += active

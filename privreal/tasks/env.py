@@ -561,6 +561,14 @@ class BoxEnv:
             axis=1,
         )
 
+    def pads_hold(self) -> np.ndarray:
+        """(N,) bool: both pads within GRASP_PAD_GAP_M of the object."""
+        return np.all(self.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
+
+    def box_resting(self) -> np.ndarray:
+        """(N,) bool: the box's lowest corner within RESTING_GAP_M of the table top."""
+        return self.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M
+
     def pad_object_distance(self) -> np.ndarray:
         """(N, 2) signed distance of the left and right pad to the object, m (negative:
         inside it; capped at 1 cm)."""
@@ -669,8 +677,7 @@ class BoxEnv:
             & self._force_active()
         )
         if pc.force_only_on_resting_box:
-            held = np.all(self.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
-            self.gate &= (self.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M) & ~held
+            self.gate &= self.box_resting() & ~self.pads_hold()
         scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
         scale = np.broadcast_to(scale, self.alpha.shape)
         away = p_obj - p_tcp if pc.force_push_only else None
