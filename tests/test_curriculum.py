@@ -89,10 +89,11 @@ def test_unknown_mode_is_bad_input():
 @pytest.mark.parametrize(
     ("dist_m", "rel_speed", "alpha", "expected"),
     [
-        (0.017, 0.05, 0.06, True),  # 1.7 cm < 1.8 cm and 5 cm/s < 12 cm/s
-        (0.019, 0.05, 0.06, False),  # too far
-        (0.017, 0.13, 0.06, False),  # moving apart too fast
-        (0.25, 1.60, 0.85, True),  # 0.25 < 0.255 m and 1.6 < 1.7 m/s
+        (0.017, 0.010, 0.06, True),  # 1.7 cm < 1.8 cm and 1 cm/s < 1.5 cm/s
+        (0.019, 0.010, 0.06, False),  # too far
+        (0.017, 0.020, 0.06, False),  # moving apart too fast
+        (0.25, 0.20, 0.85, True),  # 0.25 < 0.255 m and 0.20 < 0.2125 m/s
+        (0.25, 0.22, 0.85, False),  # faster than a hand follows
         (0.26, 0.00, 0.85, False),
     ],
 )
@@ -100,9 +101,9 @@ def test_gate_truth_table(dist_m, rel_speed, alpha, expected):
     p_obj = np.array([[dist_m, 0.0, 0.0]])
     v_obj = np.array([[0.0, rel_speed, 0.0]])
     zero = np.zeros((1, 3))
-    got = gate_open(p_obj, zero, v_obj, zero, np.array([alpha]), delta_p_m=0.3, delta_v_mps=2.0)
+    got = gate_open(p_obj, zero, v_obj, zero, np.array([alpha]), delta_p_m=0.3, delta_v_mps=0.25)
     assert bool(got[0]) is expected
-    assert math.isclose(CFG.delta_p_m, 0.3) and math.isclose(CFG.delta_v_mps, 2.0)
+    assert math.isclose(CFG.delta_p_m, 0.3) and math.isclose(CFG.delta_v_mps, 0.25)
 
 
 @pytest.mark.parametrize(

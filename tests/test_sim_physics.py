@@ -1,5 +1,7 @@
 """Physics of the real scene: virtual table, real table, virtual force. Steps real MuJoCo."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -14,8 +16,6 @@ DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 def make_env(stage: int, delta_r: float, alpha: float = 0.85, **privileges) -> BoxEnv:
     """One push-grasp env with the hand pointing down (the scene's default start), so the
     fingers' lower edge is 2 cm below the TCP."""
-    import dataclasses
-
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(
         scene=dataclasses.replace(cfg.scene, initial_arm_q=SceneConfig().initial_arm_q)
@@ -197,7 +197,6 @@ def test_a_success_pays_its_bonus_once_and_the_episode_runs_on():
 
 
 def _helped_env(stage: int, delta_r: float, seed: int = 0):
-    import dataclasses
 
     from privreal.curriculum import Curriculum
     from privreal.train.vecenv import PrivilegedVecEnv
@@ -293,7 +292,6 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     moving it 20 cm along the box's +y pushes the box without touching the table. Boxes at
     their ordinary draw and every hand pointing down here (progress and unturn 0: the next
     test has them)."""
-    import dataclasses
 
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
@@ -351,7 +349,6 @@ def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     with their rollout's box, they are physically consistent: held still for 0.4 s, no box
     moves 1 cm, and every box that starts lifted 5 cm (in the fingers) is still lifted.
     Some start on the table."""
-    import dataclasses
 
     cfg = task_config("push-grasp")
     pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0, pregrasp_demo_episodes=16)
@@ -385,7 +382,6 @@ def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_t
     place (its +y face 4 cm over the edge at the far end, never more); the hand points down
     at mid-height and turns back toward the side grasp by at most 90 deg x its share of the
     12 cm top, so some high hands are well turned."""
-    import dataclasses
 
     cfg = task_config("push-grasp")
     pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0)
@@ -422,7 +418,6 @@ def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(pus
     +y moves the box away from the hand. Along -y, without `force_push_only` it moves the
     box toward the hand; with it, only the part across the hand-box line is left, which
     swings the box around the hand but never brings it nearer."""
-    import dataclasses
 
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
@@ -463,7 +458,6 @@ def test_in_stage_2_pregrasp_starts_but_setback_get_no_virtual_force():
     force commanded at full along +y for 0.4 s: by default (`pregrasp_without_force`) push
     and edge starts' boxes stay put, while setback starts' and ordinary starts' boxes
     (under the gate) slide."""
-    import dataclasses
 
     cfg = task_config("push-grasp", randomization="none")
     n = 64
@@ -492,7 +486,6 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     the force alone (hand still, +y at full scale) slides it into the fingers, up to the
     grasp's depth. Stage 3 (no force), and stage 2 with a force that only pushes away
     from the hand (`force_push_only`), never start that way."""
-    import dataclasses
 
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
@@ -532,7 +525,6 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
 def test_pregrasp_boxes_lie_like_ordinary_starts_and_the_hand_turns_with_them():
     """The helped box is drawn like an ordinary start's; at the grasp point the TCP sits
     2.5 cm inside the box's +y end, the hand turned by the box's yaw."""
-    import dataclasses
 
     cfg = task_config("push-grasp")
     cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
@@ -643,7 +635,6 @@ def test_success_bounds_how_far_the_pads_press_into_the_box():
     """The scripted side grasp carries the box with its pads 0.6 mm inside it (3 mm while
     closing): a success at the default 4 mm bound, none at 0.3 mm. (A policy had wedged the
     box between open fingers with its pads 5-9 mm inside it.)"""
-    import dataclasses
 
     def grasp(bound_m: float) -> bool:
         env = make_env(stage=1, delta_r=0.3)
@@ -656,15 +647,13 @@ def test_success_bounds_how_far_the_pads_press_into_the_box():
 
 def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
     """Stage 2, alpha 0.85 (5.1 N per axis), pre-grasp starts given the force, the hand held
-    still, the force commanded at full along +y then -y for 0.8 s. Boxes held between both
-    pads (closed starts) stay put in the hand with `force_only_on_resting_box` (the default);
-    without it the force shifts them in the grip (2.7-4.1 mm here). Boxes not held still
-    slide under the force either way."""
-    import dataclasses
-
+    still, the force commanded at full along +y then -y for 0.8 s. On boxes held between both
+    pads (closed starts) `force_only_on_resting_box` (the default) applies no force, and they
+    stay put in the hand; without it the full force acts on them in every step (whether the
+    grip then slips depends on contact details: 2.7-4.1 mm on one machine, 0.3 mm on
+    another). Boxes not held slide under the force either way."""
     cfg = task_config("push-grasp", randomization="none")
     n = 48
-    shift = {}
     for resting_only in (True, False):
         pc = dataclasses.replace(
             cfg.privileges,
@@ -685,16 +674,20 @@ def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
             assert held.sum() >= 4
             rel0, box0 = env.object_pos() - env.tcp_pos(), env.object_pos().copy()
             action[:, 8] = direction
+            force_on_held = []
             for _ in range(20):
                 env.step(action)
+                force_on_held.append(env._xfrc[held, env._obj_body, 1] * direction)
             rel = env.object_pos() - env.tcp_pos()
             assert np.all(np.all(env.pad_contacts() > 0, axis=1)[held]), "still held"
-            shift[resting_only, direction] = np.linalg.norm((rel - rel0)[held, :2], axis=1)
+            shift = np.linalg.norm((rel - rel0)[held, :2], axis=1)
+            if resting_only:
+                assert np.max(np.abs(force_on_held)) == 0.0
+                assert np.max(shift) < 5e-4, shift
+            else:
+                assert np.min(force_on_held) == pytest.approx(0.85 * cfg.privileges.force_max_n)
             slid = np.linalg.norm((env.object_pos() - box0)[~held, :2], axis=1)
             assert np.median(slid) > 0.05, "boxes not held slide under the force"
-    for direction in (1.0, -1.0):
-        assert np.max(shift[True, direction]) < 5e-4, shift[True, direction]
-        assert np.min(shift[False, direction]) > 1.5e-3, shift[False, direction]
 
 
 @pytest.mark.parametrize("resting_only", [True, False])
@@ -702,8 +695,15 @@ def test_the_virtual_force_does_not_push_a_box_in_the_air(resting_only):
     """Stage 2, alpha 0.85, the hand pointing down 7 cm from the box's centre (inside the
     gate's 25.5 cm), the box dropped from 5 cm above the table with the force at full along
     +x (5.1 N): it falls straight with `force_only_on_resting_box`, and without it the force
-    carries it along x before it lands, 0.12 s later (10 cm here)."""
-    env = make_env(stage=2, delta_r=0.0, alpha=0.85, force_only_on_resting_box=resting_only)
+    carries it along x before it lands, 0.12 s later (10 cm here). The velocity gate is set
+    loose (2 m/s) so that it does not shut the force on the falling box by itself."""
+    env = make_env(
+        stage=2,
+        delta_r=0.0,
+        alpha=0.85,
+        force_only_on_resting_box=resting_only,
+        delta_v_mps=2.0,
+    )
     q = env._qpos[0].copy()
     q[env._obj_qadr + 2] += 0.05
     env._qpos[0] = q
@@ -721,3 +721,41 @@ def test_the_virtual_force_does_not_push_a_box_in_the_air(resting_only):
         assert abs(moved) < 2e-3, moved
     else:
         assert moved > 0.02, moved
+
+
+@pytest.mark.parametrize("delta_v_mps", [0.25, 2.0])
+def test_the_velocity_gate_keeps_the_virtual_force_from_throwing_the_box_off_the_table(
+    delta_v_mps,
+):
+    """Stage 2, alpha 0.85 (5.1 N against about 2.9 N of sliding friction on the 0.3 kg
+    box), the hand still at the default start (18 cm from the box's centre), the force at
+    full along +y and then -y for 2 s. With the default gate (0.25 m/s x alpha = 0.21 m/s)
+    the box is pushed only while it is slower than that, so it peaks within one control
+    step's gain above it (measured 0.39 m/s) and stops where it leaves the 25.5 cm radius
+    (19 cm on): it stays on the table. With 2 m/s the gate never binds and the box flies off
+    the table in under 0.5 s (measured 11 steps, 1.5 m/s)."""
+    for direction in (1.0, -1.0):
+        cfg = task_config("push-grasp", randomization="none")
+        cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, delta_v_mps=delta_v_mps))
+        env = BoxEnv(cfg, 1, seed=0, nthread=1)
+        env.set_privileges(2, 0.0, 0.85, 0)
+        env.reset(np.array([0]))
+        action = np.zeros((1, 9))
+        action[0, 6] = 1.0  # fingers open
+        action[0, 8] = direction
+        y0 = env.object_pos()[0, 1]
+        peak_speed, fell_at = 0.0, None
+        for t in range(50):
+            if env.step(action).terminated[0]:
+                fell_at = t
+                break
+            v_xy = env._qvel[0, env._obj_dadr : env._obj_dadr + 2]
+            peak_speed = max(peak_speed, float(np.linalg.norm(v_xy)))
+        if delta_v_mps == 0.25:
+            assert fell_at is None, "the box left the table"
+            assert peak_speed < 0.5, peak_speed
+            moved = (env.object_pos()[0, 1] - y0) * direction
+            assert 0.1 < moved < 0.25, moved
+        else:
+            assert fell_at is not None and fell_at < 13, fell_at
+            assert peak_speed > 1.0, peak_speed

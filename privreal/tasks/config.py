@@ -104,8 +104,12 @@ class PrivilegeConfig:
     admits the start pose (TCP 18 cm from the box's centre, 25.5 cm), at 0.45 only a hand
     within 13.5 cm (beside the box, or behind it pushing), from about 0.2 not even a hand
     pushing behind the -y face (about 6 cm), and at the floor 0.06 only a hand 1.8 cm from the
-    centre. The velocity term (2 m/s x alpha) keeps the hand moving with the box. The force
-    scales with alpha too, so its role shrinks by x14 before stage 3 removes it.
+    centre. The velocity term (0.25 m/s x alpha, 0.21 m/s at the start of stage 2, a little
+    above the hand's 0.16 m/s) lets the force move the box only about as fast as a hand can
+    follow it: with 2 m/s it bound only once the box was flying, and the force at full threw
+    the box off the table in 0.44 s (1.5 m/s), as it did in 94 % of the stage-2 policy's
+    episodes (docs/RESULTS.md, section 8). The force scales with alpha too, so its role
+    shrinks by x14 before stage 3 removes it.
     """
 
     delta_r_start_m: float = 0.3
@@ -114,7 +118,7 @@ class PrivilegeConfig:
     alpha_decay: float = 0.9
     alpha_min: float = 0.06
     delta_p_m: float = 0.3
-    delta_v_mps: float = 2.0
+    delta_v_mps: float = 0.25
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
     force_in_stage1: bool = False
