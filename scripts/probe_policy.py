@@ -1,7 +1,7 @@
 """Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
-        [--demo-only] [--force-only-on-resting-box]
+        [--demo-only] [--force-only-on-resting-box] [--delta-v MPS]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only
 pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point),
@@ -13,13 +13,14 @@ pushing, 150-220 rising and turning back beyond the edge, then down, in, close a
 Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
-the table: where a hand push starts), the box moved more than 10 cm in x-y, the fraction
-of steps with the gate open, and the steps with the box held (both pads within 3 mm) with
-the gate's share of them and the virtual force's mean component toward the TCP then (N),
-and the hand riding on the box (a pad within 1 mm of it, the TCP 4 cm or more above its
-centre, the box resting on the table) for 1 s or more, and the share of steps riding.
-`--force-only-on-resting-box` probes an older checkpoint under that rule. One JSON object on
-stdout.
+the table: where a hand push starts), the box moved more than 10 cm in x-y, the box fell off
+the table (the episode ended early), the fraction of steps with the gate open, and the
+steps with the box held (both pads within 3 mm) with the gate's share of them and the
+virtual force's mean component toward the TCP then (N), and the hand riding on the box (a
+pad within 1 mm of it, the TCP 4 cm or more above its centre, the box resting on the table)
+for 1 s or more, and the share of steps riding. `--force-only-on-resting-box` probes an
+older checkpoint under that rule, `--delta-v` under another velocity gate. One JSON object
+on stdout.
 """
 
 import argparse
@@ -44,12 +45,16 @@ def probe(
     seed: int,
     demo_only: bool = False,
     force_only_on_resting_box: bool = False,
+    delta_v_mps: float | None = None,
 ) -> dict:
     """alpha: the virtual force's scale in stage 2 (None: its floor). demo_only: every
     pre-grasp start a demo start (from 64 scripted episodes if the checkpoint has none).
-    force_only_on_resting_box: turn that rule on whatever the checkpoint trained with."""
+    force_only_on_resting_box: turn that rule on whatever the checkpoint trained with.
+    delta_v_mps: the velocity gate's scale (m/s), None: the checkpoint's."""
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
+    if delta_v_mps is not None:
+        cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, delta_v_mps=delta_v_mps))
     if force_only_on_resting_box:
         pc = dataclasses.replace(cfg.privileges, force_only_on_resting_box=True)
         cfg = cfg.replace(privileges=pc)
@@ -97,8 +102,8 @@ def probe(
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}
         obs, _ = env.observe()
         active = np.ones(episodes, dtype=bool)
-        success, lifted, closing, behind_low, moved = (
-            np.zeros(episodes, dtype=bool) for _ in range(5)
+        success, lifted, closing, behind_low, moved, fell = (
+            np.zeros(episodes, dtype=bool) for _ in range(6)
         )
         closest = np.full(episodes, np.inf)
         gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
@@ -137,6 +142,7 @@ def probe(
             )
             gate_steps += active & env.gate
             steps += active
+            fell |= active & result.terminated
             active &= ~(result.terminated | result.truncated)
         for name, sel in kinds.items():
             out[name] = {
@@ -147,6 +153,7 @@ def probe(
                 "median_closest_tcp_box_m": float(np.median(closest[sel])) if sel.any() else None,
                 "hand_behind_low": float(behind_low[sel].mean()) if sel.any() else None,
                 "box_moved_10cm": float(moved[sel].mean()) if sel.any() else None,
+                "box_fell": float(fell[sel].mean()) if sel.any() else None,
                 "gate_open": float(gate_steps[sel].sum() / steps[sel].sum()) if sel.any() else None,
                 "riding_1s": float(np.mean(riding[sel] >= 1.0 / env.dt)) if sel.any() else None,
                 "riding_steps": float(riding[sel].sum() / steps[sel].sum()) if sel.any() else None,
@@ -183,6 +190,9 @@ def main() -> None:
     parser.add_argument(
         "--force-only-on-resting-box", action="store_true", help="that rule on, whatever trained"
     )
+    parser.add_argument(
+        "--delta-v", type=float, default=None, help="velocity gate scale, m/s (the checkpoint's)"
+    )
     args = parser.parse_args()
     print(
         json.dumps(
@@ -195,6 +205,7 @@ def main() -> None:
                 args.seed,
                 args.demo_only,
                 args.force_only_on_resting_box,
+                args.delta_v,
             )
         )
     )
