@@ -107,8 +107,8 @@ class PrivilegeConfig:
     centre. The velocity term (0.25 m/s x alpha, 0.21 m/s at the start of stage 2, a little
     above the hand's 0.16 m/s) lets the force move the box only about as fast as a hand can
     follow it: with 2 m/s it bound only once the box was flying, and the force at full threw
-    the box off the table in 0.44 s (1.5 m/s), as it did in 94 % of the stage-2 policy's
-    episodes (docs/RESULTS.md, section 8). The force scales with alpha too, so its role
+    the box off the table in 0.44 s (1.5 m/s), as it did in 61 of 64 of the stage-2 policy's
+    ordinary episodes (docs/RESULTS.md, section 8). The force scales with alpha too, so its role
     shrinks by x14 before stage 3 removes it.
     """
 
