@@ -96,6 +96,7 @@ def test_checkpoint_rebuilds_the_same_env(trained):
         ["train", "--curriculum", "sometimes"],
         ["train", "--num-envs", "0"],
         ["train", "--iterations", "-1"],
+        ["train", "--threads", "0"],
         ["train", "--out", "/proc/privreal-cannot-write-here"],
         ["train", "--resume", "/nonexistent/checkpoint.pt"],
         ["play", "/nonexistent/checkpoint.pt"],

@@ -27,12 +27,18 @@ def train_command(
     pregrasp_fraction: float = typer.Option(
         0.0, help="Fraction of resets starting with the open hand near a side grasp (not counted)."
     ),
+    threads: int = typer.Option(
+        2, help="Physics threads: 2 for one run on 2 cores, 1 each for two runs side by side."
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
 ) -> None:
     """Train a policy with rsl-rl PPO and the privileged-action curriculum."""
+    from privreal.errors import BadInput
     from privreal.tasks.config import task_config
     from privreal.train.trainer import TrainSettings, train
 
+    if threads < 1:
+        raise BadInput(f"--threads must be at least 1, got {threads}")
     task_config(task)  # validates the task name before anything is built
     from privreal.curriculum import Curriculum
 
@@ -48,6 +54,7 @@ def train_command(
             resume=resume,
             eval_interval=eval_interval,
             pregrasp_start_fraction=pregrasp_fraction,
+            nthread=threads,
         )
     )
     if json_out:
