@@ -3,6 +3,7 @@
 import dataclasses
 import importlib.util
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -33,22 +34,38 @@ def export(traj, out: Path, limits=PANDA) -> list[Path]:
     return export_franka_csv(traj, limits, out, golden.golden_provenance())
 
 
+_NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def assert_same_text_and_numbers(got: str, want: str, name: str) -> None:
+    """The same text with the numbers taken out, and the same numbers to 1e-9 relative:
+    the last digit of a float differs between CPUs (measured: 1 ulp in dq, on two machines)."""
+    assert _NUMBER.sub("#", got) == _NUMBER.sub("#", want), f"{name} differs from tests/golden"
+    got_n = np.array([float(x) for x in _NUMBER.findall(got)])
+    want_n = np.array([float(x) for x in _NUMBER.findall(want)])
+    np.testing.assert_allclose(got_n, want_n, rtol=1e-9, atol=1e-15, err_msg=name)
+
+
 def test_export_matches_committed_golden_files(tmp_path):
-    """Byte for byte; after an intended change run scripts/regen_golden.py and review."""
+    """After an intended change run scripts/regen_golden.py and review."""
     golden.regenerate(tmp_path)
     committed = sorted(p.name for p in (GOLDEN / "franka_csv").iterdir())
     assert sorted(p.name for p in (tmp_path / "franka_csv").iterdir()) == committed
     for name in committed:
-        assert (tmp_path / "franka_csv" / name).read_bytes() == (
-            GOLDEN / "franka_csv" / name
-        ).read_bytes(), f"{name} differs from tests/golden"
+        assert_same_text_and_numbers(
+            (tmp_path / "franka_csv" / name).read_text(),
+            (GOLDEN / "franka_csv" / name).read_text(),
+            name,
+        )
 
 
 def test_export_of_the_committed_library_matches_too(tmp_path):
     lib = read_library(GOLDEN / "traj.mcap")
     export_franka_csv(lib.trajectories[0], PANDA, tmp_path / "out", lib.provenance)
     for name in ("plan.json", "segment_000.csv", "segment_001.csv"):
-        assert (tmp_path / "out" / name).read_text() == (GOLDEN / "franka_csv" / name).read_text()
+        assert_same_text_and_numbers(
+            (tmp_path / "out" / name).read_text(), (GOLDEN / "franka_csv" / name).read_text(), name
+        )
 
 
 def test_layout(traj, tmp_path):
