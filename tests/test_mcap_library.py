@@ -60,13 +60,15 @@ def sample_library() -> Library:
     return Library(trajectories=[first, odd, lone], provenance=base.provenance)
 
 
-def assert_same_library(a: Library, b: Library) -> None:
-    """Equal in every field; arrays equal bit for bit and float64."""
+def assert_same_library(a: Library, b: Library, bit_exact: bool = True) -> None:
+    """Equal in every field; arrays float64 and equal bit for bit, or (bit_exact False: `a`
+    computed on another CPU) to 1e-9 relative."""
     assert a.provenance == b.provenance
     assert [t.id for t in a.trajectories] == [t.id for t in b.trajectories]
     for ta, tb in zip(a.trajectories, b.trajectories, strict=True):
         assert ta.object_pose == tb.object_pose and isinstance(tb.object_pose, tuple)
-        assert tb.start_q.dtype == np.float64 and ta.start_q.tobytes() == tb.start_q.tobytes()
+        assert tb.start_q.dtype == np.float64
+        assert_arrays(ta.start_q, tb.start_q, bit_exact, "start_q")
         assert (ta.checks, ta.replay_success_rate, ta.info) == (
             tb.checks,
             tb.replay_success_rate,
@@ -82,7 +84,14 @@ def assert_same_library(a: Library, b: Library) -> None:
             for name in ("q", "dq", "ddq"):
                 xa, xb = getattr(sa, name), getattr(sb, name)
                 assert xb.dtype == np.float64 and xb.shape == xa.shape
-                assert xa.tobytes() == xb.tobytes(), name
+                assert_arrays(xa, xb, bit_exact, name)
+
+
+def assert_arrays(a: np.ndarray, b: np.ndarray, bit_exact: bool, name: str) -> None:
+    if bit_exact:
+        assert a.tobytes() == b.tobytes(), name
+    else:
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=name)
 
 
 @pytest.fixture(scope="module")
@@ -97,8 +106,11 @@ def test_round_trip_is_exact(library_file):
 
 
 def test_committed_golden_library_still_reads():
-    """Files written by an earlier privreal keep reading (and the golden file is current)."""
-    assert_same_library(golden.golden_library(), read_library(ROOT / "tests/golden/traj.mcap"))
+    """Files written by an earlier privreal keep reading (and the golden file is current: its
+    last float digits differ between CPUs, measured on two machines)."""
+    assert_same_library(
+        golden.golden_library(), read_library(ROOT / "tests/golden/traj.mcap"), bit_exact=False
+    )
 
 
 def test_mcap_reader_with_crc_validation_reads_it(library_file):
