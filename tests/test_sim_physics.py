@@ -197,7 +197,6 @@ def test_a_success_pays_its_bonus_once_and_the_episode_runs_on():
 
 
 def _helped_env(stage: int, delta_r: float, seed: int = 0):
-
     from privreal.curriculum import Curriculum
     from privreal.train.vecenv import PrivilegedVecEnv
 
