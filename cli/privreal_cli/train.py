@@ -33,12 +33,9 @@ def train_command(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
 ) -> None:
     """Train a policy with rsl-rl PPO and the privileged-action curriculum."""
-    from privreal.errors import BadInput
     from privreal.tasks.config import task_config
     from privreal.train.trainer import TrainSettings, train
 
-    if threads < 1:
-        raise BadInput(f"--threads must be at least 1, got {threads}")
     task_config(task)  # validates the task name before anything is built
     from privreal.curriculum import Curriculum
 

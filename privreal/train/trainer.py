@@ -75,6 +75,8 @@ def _validate(s: TrainSettings) -> None:
     for name in ("num_envs", "iterations", "eval_interval", "eval_episodes", "checkpoint_interval"):
         if getattr(s, name) <= 0:
             raise BadInput(f"--{name.replace('_', '-')} must be positive, got {getattr(s, name)}")
+    if s.nthread <= 0:
+        raise BadInput(f"--threads must be positive, got {s.nthread}")
 
 
 def train(s: TrainSettings) -> dict:
