@@ -203,7 +203,12 @@ def _helped_env(stage: int, delta_r: float, seed: int = 0):
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(
         privileges=dataclasses.replace(
-            cfg.privileges, pregrasp_start_fraction=1.0, success_window=1
+            # No randomization: the scripted demonstration fails, so there are no demo
+            # starts either way; 0 skips its 64 tries.
+            cfg.privileges,
+            pregrasp_start_fraction=1.0,
+            success_window=1,
+            pregrasp_demo_episodes=0,
         )
     )
     curriculum = Curriculum("full", cfg.privileges)
@@ -462,7 +467,9 @@ def test_in_stage_2_pregrasp_starts_but_setback_get_no_virtual_force():
     n = 64
     moved, setback = {}, None
     for pregrasp in (1.0, 0.0):
-        pc = dataclasses.replace(cfg.privileges, pregrasp_start_fraction=pregrasp)
+        pc = dataclasses.replace(  # no demo starts without randomization (_helped_env)
+            cfg.privileges, pregrasp_start_fraction=pregrasp, pregrasp_demo_episodes=0
+        )
         env = BoxEnv(cfg.replace(privileges=pc), n, seed=4, nthread=1, help_starts=True)
         env.set_privileges(2, 0.0, 0.85, 0)
         env.reset(np.arange(n))
@@ -487,7 +494,11 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     from the hand (`force_push_only`), never start that way."""
 
     cfg = task_config("push-grasp", randomization="none")
-    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, pregrasp_start_fraction=1.0))
+    cfg = cfg.replace(  # no demo starts without randomization (_helped_env)
+        privileges=dataclasses.replace(
+            cfg.privileges, pregrasp_start_fraction=1.0, pregrasp_demo_episodes=0
+        )
+    )
     n = 48
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     push_only = cfg.replace(privileges=dataclasses.replace(cfg.privileges, force_push_only=True))

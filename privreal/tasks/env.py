@@ -6,6 +6,7 @@ rules half-way: `set_privileges(stage, delta_r, alpha, version)` sets what the n
 """
 
 import dataclasses
+import functools
 
 import mujoco
 import mujoco.batch
@@ -178,7 +179,7 @@ class BoxEnv:
         self.start_place = np.zeros(n, dtype=int)  # this episode's START_PLACES index
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         self._pregrasp = (
-            self._pregrasp_starts()
+            pregrasp_starts(cfg)
             if help_starts and cfg.privileges.pregrasp_start_fraction > 0
             else {}
         )
@@ -252,92 +253,6 @@ class BoxEnv:
         self.tcp_prev[ids] = self._site_xpos[ids, self._tcp_site]
         self.target_pos[ids] = self._site_xpos[ids, self._tcp_site]
         self.target_rot[ids] = self._site_xmat[ids, self._tcp_site].reshape(-1, 3, 3)
-
-    def _pregrasp_starts(self) -> dict[str, StartPlace]:
-        """Start places -> their banks of pre-grasp starts, solved once by IK.
-
-        place: "through" (the box around the pose centre, the lower finger below the table
-        top), "edge" (the box overhanging the +y table edge) or "push" (the box around the
-        pose centre or part of the way from there to the edge place, the hand pointing
-        down behind it, turned back toward the side grasp when high). Per place,
-        PREGRASP_BOX_POSES box poses drawn like an ordinary start's (x, y, yaw; at the edge
-        only x, yaw at half the range), each with PREGRASP_POSES open-hand candidates
-        (`PrivilegeConfig`): around a side grasp of the box's +y end, or behind its -y face
-        at "push"; the unreachable ones and the ones touching the box or the (virtual)
-        table dropped."""
-        cfg, pc = self.cfg, self.cfg.privileges
-        r, k = cfg.randomization, cfg.randomization.scale()
-        cx, cy, _ = r.object_pose_center
-        half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
-        rng = np.random.default_rng(0)  # the same bank for every seed
-        push_rng = np.random.default_rng([0, 1])  # push progress and unturn: own stream
-        nb, npose = PREGRASP_BOX_POSES, PREGRASP_POSES
-        places = {"through": pc.pregrasp_through_min_delta_r_m, "push": 0.0}
-        edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-        if not cfg.scene.walls:  # walls keep the box from overhanging
-            places["edge"] = 0.0
-        starts = {}
-        for place, delta_r in places.items():
-            u = lambda half, shape=(): rng.uniform(-half, half, size=(nb, *shape))  # noqa: E731
-            if place == "edge":
-                yaw = u(r.object_yaw_rad * k / 2)
-                y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
-                xy = np.stack([cx + u(r.object_xy_m * k), y], axis=1)
-            else:
-                xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
-                yaw = u(r.object_yaw_rad * k)
-            if place == "push" and not cfg.scene.walls:  # part of the way to the edge place
-                progress = push_rng.uniform(*pc.pregrasp_push_progress, size=nb)
-                edge_y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
-                xy[:, 1] += progress * np.maximum(edge_y - xy[:, 1], 0.0)
-            boxes = np.column_stack([xy, yaw])
-            if place == "push":  # from the -y face's centre; no grasp pose
-                offsets = _push_offsets(pc, rng, nb, npose)
-                local = offsets + [0.0, -half_y, 0.0]
-                hand_yaw = np.repeat(yaw[:, None], npose, axis=1)
-                height = offsets[:, :, 2] / pc.pregrasp_push_up_m[1]
-                unturn = pc.pregrasp_push_unturn_rad * height * push_rng.uniform(size=height.shape)
-                turn = np.pi / 2 - unturn
-            else:  # from the grasp point, 2.5 cm deep; the grasp pose first
-                offsets = _pregrasp_offsets(pc, rng, nb, npose)
-                local = offsets + [0.0, half_y - 0.025, 0.0]
-                # The hand turns with the box at the grasp and back to the start's at its
-                # height, and toward pointing down by up to the approach turn there.
-                height = offsets[:, :, 2] / pc.pregrasp_approach_up_m[1]
-                hand_yaw = yaw[:, None] * (1.0 - height)
-                turn = pc.pregrasp_approach_turn_rad * height * rng.uniform(size=height.shape)
-            rot = _yaw_rot(yaw)  # (nb, 3, 3)
-            centre = np.column_stack([xy, np.full(nb, TABLE_TOP_Z + half_z)])
-            targets = centre[:, None] + np.einsum("bij,bpj->bpi", rot, local)
-            hand_rots = _yaw_rot(hand_yaw.reshape(-1)) @ _x_rot(turn.reshape(-1)) @ SIDE_GRASP_ROT
-            shape = offsets.shape[:2]
-            q, reached, touches = _start_qs(
-                self.model,
-                targets.reshape(-1, 3),
-                hand_rots,
-                np.repeat(boxes, shape[1], axis=0),
-                self._vt_offset - [0.0, 0.0, delta_r],
-                cfg.control.ik_damping,
-            )
-            q, reached, touches = (
-                q.reshape(*shape, 7),
-                reached.reshape(shape),
-                touches.reshape(shape),
-            )
-            valid = reached & ~touches
-            if place == "push":
-                keep = valid.any(axis=1)
-                grasp_q, open_q, open_valid = None, q, valid
-            else:
-                valid[:, 0] = reached[:, 0]  # the grasp pose's open fingers touch the box
-                keep = valid[:, 0] & (valid[:, 1:].sum(axis=1) > 0)  # a grasp and an open pose
-                grasp_q, open_q, open_valid = q[keep, 0], q[:, 1:], valid[:, 1:]
-            starts[place] = StartPlace(
-                box_poses=boxes[keep],
-                grasp_q=grasp_q,
-                open_q=[open_q[b][open_valid[b]] for b in np.flatnonzero(keep)],
-            )
-        return starts
 
     def _start_helped(self, ids: np.ndarray, stage: int, delta_r: float) -> None:
         """Put a `pregrasp_start_fraction` of `ids` into a start place valid at this stage
@@ -836,6 +751,96 @@ def _pregrasp_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.n
         axis=-1,
     )
     return np.concatenate([np.zeros((nb, 1, 3)), at, approach], axis=1)
+
+
+@functools.lru_cache(maxsize=4)
+def pregrasp_starts(cfg: TaskConfig) -> dict[str, StartPlace]:
+    """Start places -> their banks of pre-grasp starts, solved once by IK.
+
+    place: "through" (the box around the pose centre, the lower finger below the table
+    top), "edge" (the box overhanging the +y table edge) or "push" (the box around the
+    pose centre or part of the way from there to the edge place, the hand pointing
+    down behind it, turned back toward the side grasp when high). Per place,
+    PREGRASP_BOX_POSES box poses drawn like an ordinary start's (x, y, yaw; at the edge
+    only x, yaw at half the range), each with PREGRASP_POSES open-hand candidates
+    (`PrivilegeConfig`): around a side grasp of the box's +y end, or behind its -y face
+    at "push"; the unreachable ones and the ones touching the box or the (virtual)
+    table dropped. The same banks for every seed and env: cached per process, read only."""
+    pc = cfg.privileges
+    model = build_model(cfg.scene)
+    vt_offset = model.key_mpos[0]  # virtual table at Delta_R = 0
+    r, k = cfg.randomization, cfg.randomization.scale()
+    cx, cy, _ = r.object_pose_center
+    half_y, half_z = cfg.scene.box_size_m[1] / 2, cfg.scene.box_size_m[2] / 2
+    rng = np.random.default_rng(0)  # the same bank for every seed
+    push_rng = np.random.default_rng([0, 1])  # push progress and unturn: own stream
+    nb, npose = PREGRASP_BOX_POSES, PREGRASP_POSES
+    places = {"through": pc.pregrasp_through_min_delta_r_m, "push": 0.0}
+    edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+    if not cfg.scene.walls:  # walls keep the box from overhanging
+        places["edge"] = 0.0
+    starts = {}
+    for place, delta_r in places.items():
+        u = lambda half, shape=(): rng.uniform(-half, half, size=(nb, *shape))  # noqa: E731
+        if place == "edge":
+            yaw = u(r.object_yaw_rad * k / 2)
+            y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
+            xy = np.stack([cx + u(r.object_xy_m * k), y], axis=1)
+        else:
+            xy = np.array([cx, cy]) + u(r.object_xy_m * k, (2,))
+            yaw = u(r.object_yaw_rad * k)
+        if place == "push" and not cfg.scene.walls:  # part of the way to the edge place
+            progress = push_rng.uniform(*pc.pregrasp_push_progress, size=nb)
+            edge_y = edge + pc.pregrasp_overhang_m - np.cos(yaw) * half_y
+            xy[:, 1] += progress * np.maximum(edge_y - xy[:, 1], 0.0)
+        boxes = np.column_stack([xy, yaw])
+        if place == "push":  # from the -y face's centre; no grasp pose
+            offsets = _push_offsets(pc, rng, nb, npose)
+            local = offsets + [0.0, -half_y, 0.0]
+            hand_yaw = np.repeat(yaw[:, None], npose, axis=1)
+            height = offsets[:, :, 2] / pc.pregrasp_push_up_m[1]
+            unturn = pc.pregrasp_push_unturn_rad * height * push_rng.uniform(size=height.shape)
+            turn = np.pi / 2 - unturn
+        else:  # from the grasp point, 2.5 cm deep; the grasp pose first
+            offsets = _pregrasp_offsets(pc, rng, nb, npose)
+            local = offsets + [0.0, half_y - 0.025, 0.0]
+            # The hand turns with the box at the grasp and back to the start's at its
+            # height, and toward pointing down by up to the approach turn there.
+            height = offsets[:, :, 2] / pc.pregrasp_approach_up_m[1]
+            hand_yaw = yaw[:, None] * (1.0 - height)
+            turn = pc.pregrasp_approach_turn_rad * height * rng.uniform(size=height.shape)
+        rot = _yaw_rot(yaw)  # (nb, 3, 3)
+        centre = np.column_stack([xy, np.full(nb, TABLE_TOP_Z + half_z)])
+        targets = centre[:, None] + np.einsum("bij,bpj->bpi", rot, local)
+        hand_rots = _yaw_rot(hand_yaw.reshape(-1)) @ _x_rot(turn.reshape(-1)) @ SIDE_GRASP_ROT
+        shape = offsets.shape[:2]
+        q, reached, touches = _start_qs(
+            model,
+            targets.reshape(-1, 3),
+            hand_rots,
+            np.repeat(boxes, shape[1], axis=0),
+            vt_offset - [0.0, 0.0, delta_r],
+            cfg.control.ik_damping,
+        )
+        q, reached, touches = (
+            q.reshape(*shape, 7),
+            reached.reshape(shape),
+            touches.reshape(shape),
+        )
+        valid = reached & ~touches
+        if place == "push":
+            keep = valid.any(axis=1)
+            grasp_q, open_q, open_valid = None, q, valid
+        else:
+            valid[:, 0] = reached[:, 0]  # the grasp pose's open fingers touch the box
+            keep = valid[:, 0] & (valid[:, 1:].sum(axis=1) > 0)  # a grasp and an open pose
+            grasp_q, open_q, open_valid = q[keep, 0], q[:, 1:], valid[:, 1:]
+        starts[place] = StartPlace(
+            box_poses=boxes[keep],
+            grasp_q=grasp_q,
+            open_q=[open_q[b][open_valid[b]] for b in np.flatnonzero(keep)],
+        )
+    return starts
 
 
 def _start_qs(
