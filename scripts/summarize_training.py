@@ -1,0 +1,88 @@
+"""Means of a training run's metrics.csv over bins of iterations, as a Markdown table.
+
+Usage: python scripts/summarize_training.py runs/x/metrics.csv [--bin 100] [--from-iter 0]
+
+A bin ends every `--bin` iterations and wherever the curriculum changed (stage, Delta_R or
+alpha), so no bin mixes two levels. Per bin: the iterations, env steps at its end (millions),
+stage, alpha and Delta_R (m), then the means of training success from ordinary starts and
+from each pre-grasp start place (the columns the file has), the gate-open fraction, the
+no-privilege eval success (its rows only), the mean return, the update's KL, env steps/s and
+finished ordinary-start episodes per iteration. Columns that are empty in a bin print "-".
+"""
+
+import argparse
+import csv
+import math
+from pathlib import Path
+
+COLUMNS = (
+    ("ordinary", "success_rate"),
+    ("edge", "edge_start_success_rate"),
+    ("setback", "setback_start_success_rate"),
+    ("push", "push_start_success_rate"),
+    ("demo", "demo_start_success_rate"),
+    ("gate open", "gate_open_fraction"),
+    ("eval", "eval_success_rate"),
+    ("return", "mean_reward"),
+    ("kl", "kl"),
+    ("steps/s", "steps_per_s"),
+    ("episodes", "episodes"),
+)
+
+
+def _number(text: str | None) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def bins(rows: list[dict], size: int) -> list[list[dict]]:
+    """Rows split every `size` rows and where (stage, delta_r, alpha) changes."""
+    out, current = [], []
+    for row in rows:
+        level = (row["stage"], row["delta_r"], row["alpha"])
+        if current and (len(current) >= size or level != current[-1]["_level"]):
+            out.append(current)
+            current = []
+        current.append({**row, "_level": level})
+    if current:
+        out.append(current)
+    return out
+
+
+def table(rows: list[dict], size: int) -> str:
+    present = [(name, col) for name, col in COLUMNS if col in rows[0]]
+    head = ["iterations", "env steps (M)", "stage", "alpha", "Delta_R"] + [n for n, _ in present]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for b in bins(rows, size):
+        cells = [
+            f"{b[0]['iteration']}-{b[-1]['iteration']}",
+            f"{_number(b[-1]['env_steps']) / 1e6:.1f}",
+            b[-1]["stage"],
+            f"{_number(b[-1]['alpha']):.3f}",
+            f"{_number(b[-1]['delta_r']):.1f}",
+        ]
+        for _, col in present:
+            values = [v for v in (_number(r[col]) for r in b) if not math.isnan(v)]
+            digits = 1 if col in ("mean_reward", "steps_per_s", "episodes") else 3
+            cells.append(f"{sum(values) / len(values):.{digits}f}" if values else "-")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("metrics", type=Path)
+    parser.add_argument("--bin", type=int, default=100, help="iterations per bin at most")
+    parser.add_argument("--from-iter", type=int, default=0, help="first iteration to include")
+    args = parser.parse_args()
+    with open(args.metrics, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if int(r["iteration"]) >= args.from_iter]
+    if not rows:
+        raise SystemExit(f"error: {args.metrics} has no rows from iteration {args.from_iter}")
+    print(table(rows, args.bin))
+
+
+if __name__ == "__main__":
+    main()
