@@ -17,6 +17,7 @@ from pathlib import Path
 
 COLUMNS = (
     ("ordinary", "success_rate"),
+    ("through", "through_start_success_rate"),
     ("edge", "edge_start_success_rate"),
     ("setback", "setback_start_success_rate"),
     ("push", "push_start_success_rate"),
