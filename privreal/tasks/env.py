@@ -179,7 +179,7 @@ class BoxEnv:
         self.start_place = np.zeros(n, dtype=int)  # this episode's START_PLACES index
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         self._pregrasp = (
-            pregrasp_starts(cfg)
+            _pregrasp_starts(cfg)
             if help_starts and cfg.privileges.pregrasp_start_fraction > 0
             else {}
         )
@@ -754,7 +754,7 @@ def _pregrasp_offsets(pc, rng: np.random.Generator, nb: int, npose: int) -> np.n
 
 
 @functools.lru_cache(maxsize=4)
-def pregrasp_starts(cfg: TaskConfig) -> dict[str, StartPlace]:
+def _pregrasp_starts(cfg: TaskConfig) -> dict[str, StartPlace]:
     """Start places -> their banks of pre-grasp starts, solved once by IK.
 
     place: "through" (the box around the pose centre, the lower finger below the table
