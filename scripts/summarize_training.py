@@ -40,15 +40,14 @@ def _number(text: str | None) -> float:
 
 def bins(rows: list[dict], size: int) -> list[list[dict]]:
     """Rows split every `size` rows and where (stage, delta_r, alpha) changes."""
-    out, current = [], []
+    out, last = [], None
     for row in rows:
         level = (row["stage"], row["delta_r"], row["alpha"])
-        if current and (len(current) >= size or level != current[-1]["_level"]):
-            out.append(current)
-            current = []
-        current.append({**row, "_level": level})
-    if current:
-        out.append(current)
+        if out and level == last and len(out[-1]) < size:
+            out[-1].append(row)
+        else:
+            out.append([row])
+        last = level
     return out
 
 
