@@ -18,9 +18,10 @@ the table (the episode ended early), the fraction of steps with the gate open, a
 steps with the box held (both pads within 3 mm) with the gate's share of them and the
 virtual force's mean component toward the TCP then (N), and the hand riding on the box (a
 pad within 1 mm of it, the TCP 4 cm or more above its centre, the box resting on the table)
-for 1 s or more, and the share of steps riding. `--force-only-on-resting-box` probes an
-older checkpoint under that rule, `--delta-v` under another velocity gate. One JSON object
-on stdout.
+for 1 s or more, and the share of steps riding; the resting box's mean x-y travel (m) and
+its shares by who moved it (`MOVERS`), and the hand's mean downward force on the resting box
+while touching it (N). `--force-only-on-resting-box` probes an older checkpoint under that
+rule, `--delta-v` under another velocity gate. One JSON object on stdout.
 """
 
 import argparse
@@ -34,6 +35,10 @@ from privreal.sim.scene import TABLE_TOP_Z
 from privreal.tasks.config import PrivilegeConfig
 from privreal.tasks.env import START_PLACES, BoxEnv
 from privreal.train import checkpoint
+
+# Who moves a box resting on the table, per control step: the virtual force alone, the force
+# with the hand touching the box, the hand alone (any of its geoms), neither (sliding on).
+MOVERS = ("force", "force_and_hand", "hand", "neither")
 
 
 def probe(
@@ -108,12 +113,29 @@ def probe(
         closest = np.full(episodes, np.inf)
         gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
         held_steps, held_gate, held_pull, riding = (np.zeros(episodes) for _ in range(4))
+        travel = {mover: np.zeros(episodes) for mover in MOVERS}  # resting box's x-y path, m
+        press, touch_steps = np.zeros(episodes), np.zeros(episodes)
         box0 = env.object_pos().copy()
         for _ in range(env.max_steps):
             held = active & env.pads_hold()
             to_tcp = env.tcp_pos()[:, :2] - env.object_pos()[:, :2]
             to_tcp /= np.linalg.norm(to_tcp, axis=1, keepdims=True) + 1e-9
+            box_xy, resting = env.object_pos()[:, :2].copy(), env.box_resting()
             result = env.step(policy(obs))
+            on_table = active & resting & ~(result.terminated | result.truncated)
+            path = np.where(on_table, np.linalg.norm(env.object_pos()[:, :2] - box_xy, axis=1), 0)
+            touching, hand_force = env.hand_object_contact()
+            touching = touching > 0
+            movers = (
+                env.gate & ~touching,
+                env.gate & touching,
+                ~env.gate & touching,
+                ~env.gate & ~touching,
+            )
+            for mover, moving in zip(MOVERS, movers, strict=True):
+                travel[mover] += np.where(moving, path, 0.0)
+            touch_steps += on_table & touching
+            press -= np.where(on_table & touching, hand_force[:, 2], 0.0)
             held_steps += held
             held_gate += held & env.gate
             force = env._xfrc[:, env._obj_body, :2]
@@ -166,6 +188,22 @@ def probe(
                 "force_toward_tcp_while_held_n": (
                     float(held_pull[sel].sum() / held_steps[sel].sum())
                     if held_steps[sel].sum()
+                    else None
+                ),
+                "box_push_m": float(sum(t[sel].sum() for t in travel.values()) / sel.sum())
+                if sel.any()
+                else None,
+                **{
+                    f"push_share_{mover}": (
+                        float(t[sel].sum() / total)
+                        if (total := sum(t[sel].sum() for t in travel.values()))
+                        else None
+                    )
+                    for mover, t in travel.items()
+                },
+                "hand_press_down_n": (
+                    float(press[sel].sum() / touch_steps[sel].sum())
+                    if touch_steps[sel].sum()
                     else None
                 ),
             }

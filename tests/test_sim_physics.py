@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
+from privreal.sim.scene import HAND_BOX_HALF_M, HAND_BOX_POS_M, TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import task_config
 from privreal.tasks.env import SIDE_GRASP_ROT, START_PLACES, BoxEnv
-from privreal.tasks.scripted import demo_states, toward
+from privreal.tasks.scripted import cube_config, demo_states, pick_and_lift, toward
 
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 
@@ -333,7 +333,7 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     low = np.column_stack([tcp0[:, :2], box0[:, 2]])
     waypoints = [(low, 25), (low + 0.2 * along, 45)]
     obs, _ = env.observe()
-    table_force = []
+    table_force, hand_push = [], []
     for target, steps in waypoints:
         for _ in range(steps):
             action = np.zeros((n, 9))
@@ -342,9 +342,30 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
             result = env.step(action)
             obs = result.obs
             table_force.append(result.robot_table_force[push])
+            hand_push.append(np.sum(env.hand_object_contact()[1][push] * along, axis=1))
     moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
     assert np.mean(moved > 0.1) >= 0.8, moved
     assert np.max(table_force) < 1.0
+    pushed = np.mean(hand_push[25:], axis=0)[moved > 0.1]  # N along the push, while moving in
+    assert np.all(pushed > 0.5), pushed  # the box's friction: 0.3 kg x 9.81 x mu (0.7-1.3)
+
+
+def test_the_hand_contact_sensor_reads_the_hands_force_on_the_box():
+    """The scripted pick of the 5 cm cube: no hand contact before the grasp; held still in
+    the air, the hand carries the cube's weight, m g straight up."""
+    env = BoxEnv(cube_config(), 1, seed=0, nthread=1)
+    weight = env.model.body_mass[env._obj_body] * 9.81
+    obs, _ = env.observe()
+    counts, forces = [], []
+    for _ in range(120):
+        obs = env.step(pick_and_lift(obs)).obs
+        count, force = env.hand_object_contact()
+        counts.append(count[0])
+        forces.append(force[0].copy())
+    assert counts[0] == 0 and np.all(forces[0] == 0), "the hand starts above the cube"
+    assert env.pads_hold()[0] and env.lowest_corner_z()[0] > 0.1, "held, lifted"
+    assert counts[-1] >= 2
+    np.testing.assert_allclose(forces[-1], [0.0, 0.0, weight], atol=0.02 * weight)
 
 
 def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
@@ -490,7 +511,7 @@ def test_in_stage_2_pregrasp_starts_but_setback_get_no_virtual_force():
 def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_into_the_hand():
     """Stage 2: some open starts wait at the edge grasp pose with the box set back along -y;
     the force alone (hand still, +y at full scale) slides it into the fingers, up to the
-    grasp's depth. Stage 3 (no force), and stage 2 with a force that only pushes away
+    palm. Stage 3 (no force), and stage 2 with a force that only pushes away
     from the hand (`force_push_only`), never start that way."""
 
     cfg = task_config("push-grasp", randomization="none")
@@ -524,12 +545,13 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
         env.step(action)
     box, tcp = env.object_pos()[setback], env.tcp_pos()[setback]
     np.testing.assert_allclose(tcp, tcp0[setback], atol=0.01)  # the hand stayed
-    # Resting against the hand: 2.5 cm of box beyond the TCP along y, give or take the pads
-    # (a box that arrives fast may tip onto the lower finger: 1 of 19 here).
+    # Resting against the palm: 3.7 cm of box beyond the TCP along y (the hand box's bottom,
+    # hand.stl's), give or take the pads (a box that arrives fast may tip onto the lower finger).
     half_y = cfg.scene.box_size_m[1] / 2
-    resting = np.abs(box[:, 1] + half_y - tcp[:, 1] - 0.025) < 0.01
+    palm = 0.1034 - (HAND_BOX_POS_M[2] + HAND_BOX_HALF_M[2])
+    resting = np.abs(box[:, 1] + half_y - tcp[:, 1] - palm) < 0.01
     assert resting.mean() >= 0.8, box[:, 1]
-    assert np.all(box[:, 1] < edge_y), "its centre is still on the table"
+    assert np.all(box[:, 1] < edge_y + 0.01), "the palm stops it, its centre at the edge"
 
 
 def test_pregrasp_boxes_lie_like_ordinary_starts_and_the_hand_turns_with_them():
@@ -693,7 +715,7 @@ def test_the_virtual_force_is_off_while_both_pads_hold_the_box():
             shift = np.linalg.norm((rel - rel0)[held, :2], axis=1)
             if resting_only:
                 assert np.max(np.abs(force_on_held)) == 0.0
-                assert np.max(shift) < 5e-4, shift
+                assert np.max(shift) < 1e-3, shift  # the grip settling: 0.6 mm
             else:
                 assert np.min(force_on_held) == pytest.approx(0.85 * cfg.privileges.force_max_n)
             slid = np.linalg.norm((env.object_pos() - box0)[~held, :2], axis=1)

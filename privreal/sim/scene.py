@@ -31,6 +31,11 @@ FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 # Collision bits.
 _HAND, _OBJECT, _TABLE, _VIRTUAL, _ARM = 1, 2, 4, 8, 16
 HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
+# The hand's collision box in its frame (m): the bounds of example-robot-data's collision
+# mesh meshes/collision/hand.stl (x +-0.0316, y -0.104..0.1004, z -0.0259..0.066); its
+# bottom is 3.7 cm above the TCP (0.1034 m), the fingers reach 0.9 cm below it.
+HAND_BOX_HALF_M = (0.0316, 0.1022, 0.04595)
+HAND_BOX_POS_M = (0.0, -0.0018, 0.02005)
 ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
 HARD_SOLIMP = [0.99, 0.999, 0.001, 0.5, 2.0]  # finger limits, finger coupling
 CONTACT_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]  # every geom
@@ -75,19 +80,25 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     spec.option.impratio = 10.0
     sim = sim_params()
 
-    # Robot geometry: capsules for links, box pads for the fingers.
+    # Robot geometry: capsules for the links, a box for the hand, box pads for the fingers.
     for body in spec.bodies:
         if not body.name.startswith("panda_"):
             continue
         body.gravcomp = 1.0  # the real robot compensates gravity in firmware
         geoms = list(body.geoms)
         finger = body.name.endswith("finger")
+        hand = body.name == "panda_hand"
         cylinders = [g for g in geoms if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER]
         for g in geoms:
-            if finger or (cylinders and g.type == mujoco.mjtGeom.mjGEOM_SPHERE):
+            if finger or hand or (cylinders and g.type == mujoco.mjtGeom.mjGEOM_SPHERE):
                 spec.delete(g)
         for g in cylinders if not finger else []:
             g.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+        if hand:
+            # The URDF's capsule (radius 5 cm) reaches 2.3 cm above the TCP and 5 cm to the
+            # sides; pushing with the fingers down, it sat on the box's top and the arm pressed
+            # it there with 30-120 N (scripted push) where 3 N slides the box.
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=HAND_BOX_HALF_M, pos=HAND_BOX_POS_M)
         if finger:
             side = 1.0 if body.name == "panda_leftfinger" else -1.0
             # Pad: the finger's inner face at y = 0 of the finger frame (fingers closed at 0).
@@ -210,6 +221,15 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
             intprm=[1, 0, 1],  # data: found (count); no reduction; one slot
         )
         _add_object_distance(spec, mujoco.mjtObj.mjOBJ_GEOM, pad, cutoff_m=0.01)
+    spec.add_sensor(
+        name="hand_object",
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_XBODY,
+        objname="panda_hand",  # subtree: the hand and both fingers
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname="object",
+        intprm=[3, 3, 1],  # data: found + force; reduce: net force
+    )
     spec.add_sensor(
         name="robot_table",
         type=mujoco.mjtSensor.mjSENS_CONTACT,

@@ -476,6 +476,12 @@ class BoxEnv:
             axis=1,
         )
 
+    def hand_object_contact(self) -> tuple[np.ndarray, np.ndarray]:
+        """Contacts of the hand and its fingers with the object: counts (N,) and the net force
+        they exert on it (N, 3), N, world frame."""
+        adr = self._sensor_adr["hand_object"]
+        return self._sensor[:, adr], self._sensor[:, adr + 1 : adr + 4]
+
     def pads_hold(self) -> np.ndarray:
         """(N,) bool: both pads within GRASP_PAD_GAP_M of the object."""
         return np.all(self.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
