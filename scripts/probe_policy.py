@@ -14,14 +14,15 @@ Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some po
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
 the table: where a hand push starts), the box moved more than 10 cm in x-y, the box fell off
-the table (the episode ended early), the fraction of steps with the gate open, and the
-steps with the box held (both pads within 3 mm) with the gate's share of them and the
-virtual force's mean component toward the TCP then (N), and the hand riding on the box (a
-pad within 1 mm of it, the TCP 4 cm or more above its centre, the box resting on the table)
-for 1 s or more, and the share of steps riding; the resting box's mean x-y travel (m) and
-its shares by who moved it (`MOVERS`), and the hand's mean downward force on the resting box
-while touching it (N). `--force-only-on-resting-box` probes an older checkpoint under that
-rule, `--delta-v` under another velocity gate. One JSON object on stdout.
+the table (the episode ended early), the reflex ended the episode, the fraction of steps
+with the gate open, and the steps with the box held (both pads within 3 mm) with the gate's
+share of them and the virtual force's mean component toward the TCP then (N), and the hand
+riding on the box (a pad within 1 mm of it, the TCP 4 cm or more above its centre, the box
+resting on the table) for 1 s or more, and the share of steps riding; the resting box's mean
+x-y travel (m) and its shares by who moved it (`MOVERS`), and the hand's mean downward force
+on the resting box while touching it (N). `--force-only-on-resting-box` probes an older
+checkpoint under that rule, `--delta-v` under another velocity gate. One JSON object on
+stdout.
 """
 
 import argparse
@@ -107,8 +108,8 @@ def probe(
             kinds = {"ordinary": np.ones(episodes, dtype=bool)}
         obs, _ = env.observe()
         active = np.ones(episodes, dtype=bool)
-        success, lifted, closing, behind_low, moved, fell = (
-            np.zeros(episodes, dtype=bool) for _ in range(6)
+        success, lifted, closing, behind_low, moved, fell, reflex = (
+            np.zeros(episodes, dtype=bool) for _ in range(7)
         )
         closest = np.full(episodes, np.inf)
         gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
@@ -164,7 +165,8 @@ def probe(
             )
             gate_steps += active & env.gate
             steps += active
-            fell |= active & result.terminated
+            fell |= active & result.terminated & ~result.reflex
+            reflex |= active & result.reflex
             active &= ~(result.terminated | result.truncated)
         for name, sel in kinds.items():
             out[name] = {
@@ -176,6 +178,7 @@ def probe(
                 "hand_behind_low": float(behind_low[sel].mean()) if sel.any() else None,
                 "box_moved_10cm": float(moved[sel].mean()) if sel.any() else None,
                 "box_fell": float(fell[sel].mean()) if sel.any() else None,
+                "reflex": float(reflex[sel].mean()) if sel.any() else None,
                 "gate_open": float(gate_steps[sel].sum() / steps[sel].sum()) if sel.any() else None,
                 "riding_1s": float(np.mean(riding[sel] >= 1.0 / env.dt)) if sel.any() else None,
                 "riding_steps": float(riding[sel].sum() / steps[sel].sum()) if sel.any() else None,

@@ -23,6 +23,7 @@ COLUMNS = (
     ("push", "push_start_success_rate"),
     ("demo", "demo_start_success_rate"),
     ("gate open", "gate_open_fraction"),
+    ("reflex", "reflex_fraction"),
     ("eval", "eval_success_rate"),
     ("return", "mean_reward"),
     ("kl", "kl"),

@@ -13,13 +13,17 @@ from privreal.tasks.scripted import cube_config, demo_states, pick_and_lift, tow
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 
 
-def make_env(stage: int, delta_r: float, alpha: float = 0.85, **privileges) -> BoxEnv:
+def make_env(
+    stage: int, delta_r: float, alpha: float = 0.85, reflex: bool = True, **privileges
+) -> BoxEnv:
     """One push-grasp env with the hand pointing down (the scene's default start), so the
-    fingers' lower edge is 2 cm below the TCP."""
+    fingers' lower edge is 2 cm below the TCP. reflex False: no reflex (to press on)."""
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(
         scene=dataclasses.replace(cfg.scene, initial_arm_q=SceneConfig().initial_arm_q)
     )
+    if not reflex:
+        cfg = cfg.replace(control=dataclasses.replace(cfg.control, reflex_force_n=None))
     if privileges:
         cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, **privileges))
     env = BoxEnv(cfg, 1, seed=0, nthread=1)
@@ -47,7 +51,7 @@ def descend(env: BoxEnv, steps: int, forces: list | None = None) -> list[float]:
 
 
 def test_hand_passes_below_real_table_and_stops_on_virtual_table():
-    env = make_env(stage=1, delta_r=0.2)
+    env = make_env(stage=1, delta_r=0.2, reflex=False)
     move_object(env, 0.75, 0.2)  # out of the hand's way
     forces = []
     heights = descend(env, 60, forces)
@@ -69,11 +73,38 @@ def test_stage3_hand_stops_on_real_table():
 
 
 def test_object_never_passes_through_real_table_even_when_pressed():
-    env = make_env(stage=1, delta_r=0.3)
+    env = make_env(stage=1, delta_r=0.3, reflex=False)
     half_z = env.half_size[0, 2]
     for _ in range(60):  # the hand presses straight down on the box centre
         env.step(DOWN[None])
         assert env.object_pos()[0, 2] > TABLE_TOP_Z + half_z - 0.006
+
+
+def test_the_reflex_stops_a_hand_pressing_on_the_box():
+    """Stage 3, the hand pointing down over the box's centre, commanded straight down: it
+    lands on the box's top and presses. Without the reflex the press holds above 20 N; with
+    it the episode ends (terminated, `reflex`) at the step where the median of the last 5
+    loads passes 20 N, and not before the hand touches."""
+    pressed = make_env(stage=3, delta_r=0.0, reflex=False)
+    loads = []
+    for _ in range(40):
+        pressed.step(DOWN[None])
+        loads.append(pressed.contact_load()[0])
+    touch = int(np.argmax(np.array(loads) > 0))
+    assert touch > 0 and np.mean(loads[-10:]) > 40.0, loads
+
+    env = make_env(stage=3, delta_r=0.0)
+    stop = None
+    for i in range(40):
+        result = env.step(DOWN[None])
+        if result.terminated[0]:
+            stop = i
+            break
+    assert stop is not None and result.reflex[0], "the reflex ended the episode"
+    padded = np.r_[np.zeros(4), loads]  # the window starts empty (zeros)
+    first_over = int(np.argmax([np.median(padded[i : i + 5]) > 20.0 for i in range(40)]))
+    assert touch <= stop == first_over, (touch, stop, first_over)
+    assert env.step_count[0] == 0, "and reset it"
 
 
 def _push(env: BoxEnv, force_xy: tuple[float, float], steps: int = 10) -> np.ndarray:
@@ -305,7 +336,10 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
         pregrasp_push_unturn_rad=0.0,
         pregrasp_demo_episodes=0,
     )
-    cfg = cfg.replace(privileges=privileges)
+    # No reflex: a few of these blind pushes (the target 5 mm below where the fingers can go,
+    # or the open finger landing on the box's edge) press harder than 20 N; see the load below.
+    control = dataclasses.replace(cfg.control, reflex_force_n=None)
+    cfg = cfg.replace(privileges=privileges, control=control)
     n = 48
     env = BoxEnv(cfg, n, seed=2, nthread=1, help_starts=True)
     env.set_privileges(1, 0.3, 0.85, 0)
@@ -333,7 +367,7 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     low = np.column_stack([tcp0[:, :2], box0[:, 2]])
     waypoints = [(low, 25), (low + 0.2 * along, 45)]
     obs, _ = env.observe()
-    table_force, hand_push = [], []
+    table_force, hand_push, loads = [], [], []
     for target, steps in waypoints:
         for _ in range(steps):
             action = np.zeros((n, 9))
@@ -342,10 +376,12 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
             result = env.step(action)
             obs = result.obs
             table_force.append(result.robot_table_force[push])
+            loads.append(env.contact_load()[push])
             hand_push.append(np.sum(env.hand_object_contact()[1][push] * along, axis=1))
     moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
     assert np.mean(moved > 0.1) >= 0.8, moved
     assert np.max(table_force) < 1.0
+    assert np.median(np.mean(loads[25:], axis=0)) < 5.0, "a push is gentle: 0-4.4 N mean"
     pushed = np.mean(hand_push[25:], axis=0)[moved > 0.1]  # N along the push, while moving in
     assert np.all(pushed > 0.5), pushed  # the box's friction: 0.3 kg x 9.81 x mu (0.7-1.3)
 
@@ -358,7 +394,9 @@ def test_the_hand_contact_sensor_reads_the_hands_force_on_the_box():
     obs, _ = env.observe()
     counts, forces = [], []
     for _ in range(120):
-        obs = env.step(pick_and_lift(obs)).obs
+        result = env.step(pick_and_lift(obs))
+        assert not result.reflex[0], "a pick and a hold stay under the reflex"
+        obs = result.obs
         count, force = env.hand_object_contact()
         counts.append(count[0])
         forces.append(force[0].copy())
@@ -518,7 +556,10 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     cfg = cfg.replace(  # no demo starts without randomization (_helped_env)
         privileges=dataclasses.replace(
             cfg.privileges, pregrasp_start_fraction=1.0, pregrasp_demo_episodes=0
-        )
+        ),
+        # No reflex: a box the force drives into the hand may wedge between the lower finger
+        # and the table's edge above 20 N for 0.2 s (5 of 15 here) and end its episode.
+        control=dataclasses.replace(cfg.control, reflex_force_n=None),
     )
     n = 48
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]

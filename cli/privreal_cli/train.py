@@ -90,7 +90,8 @@ def play_command(
     else:
         typer.echo(
             f"{cfg.task}: success rate {result['success_rate']:.3f} over "
-            f"{episodes} episodes, mean return {result['mean_return']:.2f}"
+            f"{episodes} episodes, mean return {result['mean_return']:.2f}, "
+            f"reflex stops {result['reflex_rate']:.2f}"
         )
 
 

@@ -58,6 +58,15 @@ class ControlConfig:
     workspace_high_m: tuple[float, float, float] = (0.8, 0.45, 0.5)
     ik_damping: float = 0.05
     finger_speed_mps: float = 0.05  # per finger; the Franka Hand closes at <= 0.1 m/s width
+    # The reflex: the real robot stops (cartesian_reflex) when its external force passes the
+    # collision threshold, libfranka's default 20 N per axis (examples_common.cpp,
+    # setDefaultBehavior). The episode ends when the hand-object or robot-table contact force,
+    # its largest world axis, has a median above reflex_force_n over the last
+    # reflex_window_steps control steps (sampled once per step): a press that lasts, not an
+    # impact (a box sliding into the hand at 0.2 m/s peaks above 20 N; the sim's contact
+    # impulses are sharper than the robot's filtered estimate). None: no reflex.
+    reflex_force_n: float | None = 20.0
+    reflex_window_steps: int = 5
 
     @property
     def num_actions(self) -> int:

@@ -67,7 +67,8 @@ class StepResult:
     obs: np.ndarray  # (N, policy dim)
     critic_obs: np.ndarray  # (N, critic dim)
     reward: np.ndarray  # (N,)
-    terminated: np.ndarray  # (N,) bool: object fell or the simulation diverged
+    terminated: np.ndarray  # (N,) bool: object fell, the reflex stopped the robot, or the
+    # simulation diverged
     truncated: np.ndarray  # (N,) bool: time limit
     success: np.ndarray  # (N,) bool, physically valid success this step
     episode_success: np.ndarray  # (N,) bool, a success seen this episode (up to this step)
@@ -77,6 +78,7 @@ class StepResult:
     pad_contacts: np.ndarray  # (N, 2) contacts of the left and right pad with the object
     finished_place: np.ndarray  # (N,) int: the episode's START_PLACES index (0: ordinary)
     finished_versions: np.ndarray  # (N,) curriculum version each done episode started under
+    reflex: np.ndarray  # (N,) bool: the reflex ended the episode (ControlConfig.reflex_force_n)
 
 
 class BoxEnv:
@@ -178,6 +180,8 @@ class BoxEnv:
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.start_place = np.zeros(n, dtype=int)  # this episode's START_PLACES index
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
+        # contact_load() of the last reflex_window_steps control steps, N (ring buffer)
+        self._loads = np.zeros((n, cfg.control.reflex_window_steps))
         self._pregrasp = (
             _pregrasp_starts(cfg)
             if help_starts and cfg.privileges.pregrasp_start_fraction > 0
@@ -239,6 +243,7 @@ class BoxEnv:
         self.finger_target[ids] = 0.04
         self.start_place[ids] = 0
         self.succeeded[ids] = False
+        self._loads[ids] = 0.0
         if self._pregrasp:
             self._start_helped(ids, stage, delta_r)
         self._ctrl[ids, :7] = self._qpos[ids][:, self._arm_qadr]
@@ -482,6 +487,15 @@ class BoxEnv:
         adr = self._sensor_adr["hand_object"]
         return self._sensor[:, adr], self._sensor[:, adr + 1 : adr + 4]
 
+    def contact_load(self) -> np.ndarray:
+        """(N,) N: the largest world-axis component of the hand-object and robot-table
+        contact forces (what the reflex watches)."""
+        adr = self._sensor_adr["robot_table"]
+        table = self._sensor[:, adr + 1 : adr + 4]
+        return np.maximum(
+            np.abs(self.hand_object_contact()[1]).max(axis=1), np.abs(table).max(axis=1)
+        )
+
     def pads_hold(self) -> np.ndarray:
         """(N,) bool: both pads within GRASP_PAD_GAP_M of the object."""
         return np.all(self.pad_object_distance() < GRASP_PAD_GAP_M, axis=1)
@@ -637,7 +651,11 @@ class BoxEnv:
         self.prev_action = action
         fell = p_obj[:, 2] < FALL_Z
         diverged = ~np.isfinite(self._qpos).all(axis=1)
-        terminated = fell | diverged  # not success: the policy is paid to hold the box
+        slot = (self.step_count - 1) % self._loads.shape[1]
+        self._loads[np.arange(self.num_envs), slot] = self.contact_load()
+        limit = cfg.control.reflex_force_n
+        reflex = np.median(self._loads, axis=1) > (np.inf if limit is None else limit)
+        terminated = fell | diverged | reflex  # not success: the policy is paid to hold the box
         truncated = (self.step_count >= self.max_steps) & ~terminated
         force = self._sensor[
             :, self._sensor_adr["robot_table"] + 1 : self._sensor_adr["robot_table"] + 4
@@ -670,6 +688,7 @@ class BoxEnv:
             pads,
             finished_place,
             finished_versions,
+            reflex,
         )
 
     def _success(self) -> np.ndarray:

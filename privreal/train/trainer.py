@@ -47,6 +47,7 @@ METRICS_COLUMNS = (
     *(f"{place}_start_success_rate" for place in START_PLACES[1:]),
     "learning_rate",
     "kl",
+    "reflex_fraction",
 )
 
 
@@ -205,6 +206,7 @@ def train(s: TrainSettings) -> dict:
         episodes, successes = st["place_episodes"], st["place_successes"]
         row["success_rate"] = successes[0] / episodes[0] if episodes[0] else float("nan")
         row["episodes"] = int(episodes[0])  # ordinary starts
+        row["reflex_fraction"] = st["reflex"] / episodes[0] if episodes[0] else float("nan")
         helped = episodes[1:].sum()  # pre-grasp starts, all places
         row["helped_success_rate"] = successes[1:].sum() / helped if helped else float("nan")
         for i, place in enumerate(START_PLACES[1:], start=1):

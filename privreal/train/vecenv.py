@@ -37,6 +37,7 @@ class PrivilegedVecEnv(VecEnv):
         self.stats = {
             "steps": 0,
             "gate_open": 0,
+            "reflex": 0,  # episodes from ordinary starts that the reflex ended
             "returns": [],  # of finished episodes from ordinary starts
             # finished episodes and their successes by START_PLACES index (0: ordinary)
             "place_episodes": np.zeros(len(START_PLACES), dtype=int),
@@ -70,6 +71,7 @@ class PrivilegedVecEnv(VecEnv):
         if len(idx):
             counted = idx[r.finished_place[idx] == 0]  # pre-grasp starts never count
             st["returns"].extend(self._returns[counted].tolist())
+            st["reflex"] += int(r.reflex[counted].sum())
             np.add.at(st["place_episodes"], r.finished_place[idx], 1)
             np.add.at(st["place_successes"], r.finished_place[idx], r.episode_success[idx])
             self._returns[idx] = 0.0
