@@ -2,11 +2,13 @@
 
 Usage: python scripts/plot_training.py OUT.png LABEL=runs/x/metrics.csv [LABEL=...]
            [--from-m 16.5]  (only env steps from 16.5 million on: a closer look at a stage)
+           [--mark 39.0=hand box]  (a dashed black line at 39.0 million: a change to the run)
 Panels against env steps: no-privilege eval success, training success (ordinary starts,
 with the episode's privileges), success from pre-grasp starts (all; push starts alone, in
 files that have the column), mean episode return,
-curriculum progress (stage + alpha/alpha_start, Delta_R), gate-open fraction; dotted lines
-where the curriculum changed. Noisy per-iteration series are smoothed over 20 iterations.
+curriculum progress (stage + alpha/alpha_start, Delta_R), gate-open fraction, episodes the
+reflex ended (in files that have the column); dotted lines where the curriculum changed.
+Noisy per-iteration series are smoothed over 20 iterations.
 """
 
 import argparse
@@ -24,7 +26,7 @@ def read(path: str) -> dict[str, list[float]]:
     return {k: [float(r[k]) for r in rows] for k in rows[0]} if rows else {}
 
 
-def main(out: str, runs: list[str], from_m: float) -> None:
+def main(out: str, runs: list[str], from_m: float, marks: list[str]) -> None:
     panels = [
         ("eval_success_rate", "success, no privileges"),
         ("success_rate", "success (training)"),
@@ -34,10 +36,11 @@ def main(out: str, runs: list[str], from_m: float) -> None:
         ("mean_reward", "mean episode return"),
         ("progress", "stage + alpha/0.85; Delta_R"),
         ("gate_open_fraction", "gate open"),
+        ("reflex_fraction", "ended by the reflex"),
         ("learning_rate", "learning rate (log)"),
         ("kl", "KL per update (log)"),
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 21), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 23), sharex=True)
     for run_index, spec in enumerate(runs):
         label, path = spec.split("=", 1)
         color = f"C{run_index}"  # one colour per run in every panel
@@ -66,6 +69,7 @@ def main(out: str, runs: list[str], from_m: float) -> None:
                 "push_start_success_rate",
                 "demo_start_success_rate",
                 "mean_reward",
+                "reflex_fraction",
             ):
                 ys = [
                     sum(ys[max(0, i - 19) : i + 1]) / len(ys[max(0, i - 19) : i + 1])
@@ -79,6 +83,11 @@ def main(out: str, runs: list[str], from_m: float) -> None:
             ax.set_ylabel(title, fontsize=8)
             if key in ("learning_rate", "kl"):
                 ax.set_yscale("log")
+    for mark in marks:
+        at, text = mark.split("=", 1)
+        for ax in axes:
+            ax.axvline(float(at), color="black", linestyle="--", linewidth=0.8)
+        axes[0].annotate(text, (float(at), 1.0), xycoords=("data", "axes fraction"), fontsize=7)
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("env steps (millions); dotted: curriculum changes")
     fig.tight_layout()
@@ -90,5 +99,8 @@ if __name__ == "__main__":
     parser.add_argument("out")
     parser.add_argument("runs", nargs="+", metavar="LABEL=METRICS.csv")
     parser.add_argument("--from-m", type=float, default=0.0, help="first env step, millions")
+    parser.add_argument(
+        "--mark", action="append", default=[], metavar="M=TEXT", help="a change at M million"
+    )
     args = parser.parse_args()
-    main(args.out, args.runs, args.from_m)
+    main(args.out, args.runs, args.from_m, args.mark)

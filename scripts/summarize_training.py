@@ -1,6 +1,7 @@
 """Means of a training run's metrics.csv over bins of iterations, as a Markdown table.
 
 Usage: python scripts/summarize_training.py runs/x/metrics.csv [--bin 100] [--from-iter 0]
+           [--to-iter N]  (up to iteration N, exclusive)
 
 A bin ends every `--bin` iterations and wherever the curriculum changed (stage, Delta_R or
 alpha), so no bin mixes two levels. Per bin: the iterations, env steps at its end (millions),
@@ -77,9 +78,15 @@ def main() -> None:
     parser.add_argument("metrics", type=Path)
     parser.add_argument("--bin", type=int, default=100, help="iterations per bin at most")
     parser.add_argument("--from-iter", type=int, default=0, help="first iteration to include")
+    parser.add_argument("--to-iter", type=int, default=None, help="first iteration left out")
     args = parser.parse_args()
     with open(args.metrics, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if int(r["iteration"]) >= args.from_iter]
+        rows = [
+            r
+            for r in csv.DictReader(f)
+            if args.from_iter <= int(r["iteration"])
+            and (args.to_iter is None or int(r["iteration"]) < args.to_iter)
+        ]
     if not rows:
         raise SystemExit(f"error: {args.metrics} has no rows from iteration {args.from_iter}")
     print(table(rows, args.bin))
