@@ -3,8 +3,8 @@
 They drive exactly the code path a trained policy does (act -> clip -> IK -> physics).
 `pick_and_lift` reads only the policy observation and solves the task on a small cube that
 fits the gripper from above (`cube_config`), not on the 10 cm wide box. `push_turn_grasp`
-solves the real push-grasp in stage 3 from about a quarter of the default starts
-(docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
+solves the real push-grasp in stage 3 from 8 of 64 default starts under the reflex (12
+without it; docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
 """
 
 import dataclasses
@@ -133,11 +133,14 @@ def push_turn_grasp(env: BoxEnv) -> dict:
         move((pushed[0], push_to - 0.02, mid + 0.12), PUSH_ROT, -1, 25)
         box = env.object_pos()[0].copy()
         end = box[1] + half_y
+        # 2.5 cm deep, but the TCP 1.5 cm beyond the edge: the lower finger (1 cm thick)
+        # pressed on the table's edge face on a box that overhangs 3.4 cm.
+        grasp_y = max(end - 0.025, edge + 0.015)
         move((box[0], end + 0.06, mid + 0.12), SIDE_GRASP_ROT, 1, 50)
         move((box[0], end + 0.06, mid), SIDE_GRASP_ROT, 1, 30)
-        move((box[0], end - 0.025, mid), SIDE_GRASP_ROT, 1, 25)
-        move((box[0], end - 0.025, mid), SIDE_GRASP_ROT, -1, 15)
-        move((box[0], end - 0.025, 0.2), SIDE_GRASP_ROT, -1, 30)
+        move((box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 25)
+        move((box[0], grasp_y, mid), SIDE_GRASP_ROT, -1, 15)
+        move((box[0], grasp_y, 0.2), SIDE_GRASP_ROT, -1, 30)
         move(env.goal[0], SIDE_GRASP_ROT, -1, 60)
     except StopIteration:
         pass
