@@ -1,6 +1,7 @@
 """distill end to end through the real pipeline, driven by a scripted policy fixture:
 rollouts in MuJoCo, filter, segment, retime, check, replay, MCAP, export, libfranka."""
 
+import copy
 import csv
 import json
 import subprocess
@@ -11,6 +12,7 @@ import pytest
 from libfranka_ref import limit_with
 
 from privreal.distill.pipeline import DistillConfig, distill
+from privreal.distill.replay import replay_trajectory
 from privreal.io.franka_csv import export_franka_csv
 from privreal.io.library import read_library
 from privreal.robot.limits import load_limits
@@ -51,6 +53,18 @@ def test_library_holds_checked_segmented_trajectories(library_path):
         hard = {k: c for k, c in traj.checks.items() if c["necessary"]}
         assert all(c["ok"] for c in hard.values())
         assert traj.replay_success_rate is not None
+
+
+def test_replay_fails_a_trajectory_the_reflex_would_stop(library_path):
+    """The best trajectory replays as it was scored under the 20 N reflex; with the reflex
+    at 1 N (under the held cube's weight, 0.3 kg x g = 2.9 N) every replay is stopped."""
+    lib = read_library(library_path)
+    best = lib.trajectories[0]
+    assert best.replay_success_rate > 0
+    prov = copy.deepcopy(lib.provenance)
+    assert replay_trajectory(best, prov, DCFG.replay_perturbations) == best.replay_success_rate
+    prov["task_config"]["control"]["reflex_force_n"] = 1.0
+    assert replay_trajectory(best, prov, DCFG.replay_perturbations) == 0.0
 
 
 def test_exported_csv_is_a_libfranka_fixed_point(library_path, tmp_path):

@@ -3,6 +3,8 @@
 The 1 kHz arm stream drives the position actuators (sampled at the 5 ms physics step);
 gripper actions move the finger targets at the gripper's speed, a grasp squeezing with its
 force. Perturbations of the object: pose +-5 mm / +-2 deg, friction and mass x U(0.9, 1.1).
+The reflex (`ControlConfig.reflex_force_n`) watches every physics step over the same 0.2 s
+window as in training: a replay it would have stopped is not a success.
 """
 
 import hashlib
@@ -21,7 +23,7 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     """Fraction of 1 + perturbations replays that end in a valid success: the object held
     between both pads, lifted, every joint within limits, and within the goal tolerance of
     where the rollout brought it (the rollout stopped as soon as it entered the goal ball, so
-    its own goal sits at that ball's edge).
+    its own goal sits at that ball's edge), and the reflex never stopped the robot.
 
     Needs what distill stores: the task config in the provenance, and per trajectory the
     randomization drawn and the final object position (BadInput otherwise).
@@ -65,13 +67,19 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     stride = int(round(dt / 1e-3))
     finger = np.full(n, 0.04)
     arm = np.tile(traj.start_q, (n, 1))
+    loads = []  # env.contact_load() after every physics step, (n,) N each
+
+    def advance(arm: np.ndarray, finger: np.ndarray) -> None:
+        env.physics_step(arm, finger)
+        loads.append(env.contact_load().copy())
+
     for step in traj.steps:
         if isinstance(step, ArmSegment):
             for k in range(0, len(step.q), stride):
                 arm = np.tile(step.q[k], (n, 1))
-                env.physics_step(arm, finger)
+                advance(arm, finger)
             arm = np.tile(step.q[-1], (n, 1))
-            env.physics_step(arm, finger)
+            advance(arm, finger)
         elif isinstance(step, GripperAction):
             target = step.width_m / 2
             if step.action == "grasp":
@@ -81,7 +89,18 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
             steps = max(1, int(np.ceil(duration / dt)))
             for k in range(1, steps + 1):
                 finger = start + (target - start) * k / steps
-                env.physics_step(arm, finger)
+                advance(arm, finger)
             for _ in range(int(SETTLE_S / dt)):
-                env.physics_step(arm, finger)
-    return float(np.mean(env.success()))
+                advance(arm, finger)
+    return float(np.mean(env.success() & ~_reflex_stopped(np.array(loads), cfg.control)))
+
+
+def _reflex_stopped(loads: np.ndarray, control) -> np.ndarray:
+    """(n,) bool: the median of `loads` (T, n) N over any window of the reflex's length (in
+    physics steps, the window starting empty) passed `reflex_force_n`."""
+    if control.reflex_force_n is None:
+        return np.zeros(loads.shape[1], dtype=bool)
+    window = control.reflex_window_steps * control.substeps
+    padded = np.vstack([np.zeros((window - 1, loads.shape[1])), loads])
+    medians = np.median(np.lib.stride_tricks.sliding_window_view(padded, window, axis=0), axis=-1)
+    return (medians > control.reflex_force_n).any(axis=0)
