@@ -12,7 +12,7 @@ import hashlib
 import numpy as np
 
 from privreal.errors import BadInput
-from privreal.tasks.config import from_dict
+from privreal.tasks.config import ControlConfig, from_dict
 from privreal.tasks.env import BoxEnv
 from privreal.trajectory import ArmSegment, GripperAction, Trajectory
 
@@ -95,7 +95,7 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     return float(np.mean(env.success() & ~_reflex_stopped(np.array(loads), cfg.control)))
 
 
-def _reflex_stopped(loads: np.ndarray, control) -> np.ndarray:
+def _reflex_stopped(loads: np.ndarray, control: ControlConfig) -> np.ndarray:
     """(n,) bool: the median of `loads` (T, n) N over any window of the reflex's length (in
     physics steps, the window starting empty) passed `reflex_force_n`."""
     if control.reflex_force_n is None:

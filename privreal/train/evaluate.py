@@ -20,7 +20,8 @@ def evaluate(
     frames: Callable[[BoxEnv], None] | None = None,
 ) -> dict:
     """Run `episodes` episodes (each env one at a time, in rounds); no privileges. An
-    episode runs to its time limit and counts as a success if a success was seen in it.
+    episode runs to its time limit or its end (the box fell, the reflex) and counts as a
+    success if a success was seen in it.
 
     Returns episodes, success_rate, mean_return, mean_episode_steps, reflex_rate (the share
     of episodes the reflex ended, `ControlConfig.reflex_force_n`). `frames`, if given, is
