@@ -487,14 +487,16 @@ class BoxEnv:
         adr = self._sensor_adr["hand_object"]
         return self._sensor[:, adr], self._sensor[:, adr + 1 : adr + 4]
 
+    def robot_table_contact(self) -> np.ndarray:
+        """(N, 3) N: the net force of the robot's contacts with the (virtual) table, world."""
+        adr = self._sensor_adr["robot_table"]
+        return self._sensor[:, adr + 1 : adr + 4]
+
     def contact_load(self) -> np.ndarray:
         """(N,) N: the largest world-axis component of the hand-object and robot-table
         contact forces (what the reflex watches)."""
-        adr = self._sensor_adr["robot_table"]
-        table = self._sensor[:, adr + 1 : adr + 4]
-        return np.maximum(
-            np.abs(self.hand_object_contact()[1]).max(axis=1), np.abs(table).max(axis=1)
-        )
+        hand = np.abs(self.hand_object_contact()[1]).max(axis=1)
+        return np.maximum(hand, np.abs(self.robot_table_contact()).max(axis=1))
 
     def pads_hold(self) -> np.ndarray:
         """(N,) bool: both pads within GRASP_PAD_GAP_M of the object."""
@@ -657,10 +659,7 @@ class BoxEnv:
         reflex = np.median(self._loads, axis=1) > (np.inf if limit is None else limit)
         terminated = fell | diverged | reflex  # not success: the policy is paid to hold the box
         truncated = (self.step_count >= self.max_steps) & ~terminated
-        force = self._sensor[
-            :, self._sensor_adr["robot_table"] + 1 : self._sensor_adr["robot_table"] + 4
-        ]
-        table_force = np.linalg.norm(force, axis=1)
+        table_force = np.linalg.norm(self.robot_table_contact(), axis=1)
         finished_versions = self.version.copy()
         finished_place = self.start_place.copy()
         episode_success = self.succeeded.copy()
