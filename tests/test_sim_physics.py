@@ -382,8 +382,10 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     assert np.mean(moved > 0.1) >= 0.8, moved
     assert np.max(table_force) < 1.0
     assert np.median(np.mean(loads[25:], axis=0)) < 5.0, "a push is gentle: 0-4.4 N mean"
-    pushed = np.mean(hand_push[25:], axis=0)[moved > 0.1]  # N along the push, while moving in
-    assert np.all(pushed > 0.5), pushed  # the box's friction: 0.3 kg x 9.81 x mu (0.7-1.3)
+    # The hand's force along the push, averaged over the push's steps (touching or not): it
+    # is the hand that pushes (sliding friction 0.3 kg x 9.81 x mu (0.7-1.3) = 2.1-3.8 N).
+    pushed = np.mean(hand_push[25:], axis=0)[moved > 0.1]
+    assert np.all(pushed > 0.5), pushed
 
 
 def test_the_hand_contact_sensor_reads_the_hands_force_on_the_box():
