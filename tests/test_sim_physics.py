@@ -5,6 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from privreal.robot.limits import load_limits
+from privreal.sim import scene
 from privreal.sim.scene import HAND_BOX_HALF_M, HAND_BOX_POS_M, TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import task_config
 from privreal.tasks.env import SIDE_GRASP_ROT, START_PLACES, BoxEnv
@@ -388,6 +390,80 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     assert np.all(pushed > 0.5), pushed
 
 
+def _closed_push_from_push_starts(monkeypatch, hand_friction: float) -> tuple[float, float]:
+    """Stage 3, no reflex: from 48 starts, the push starts' hands (pointing down behind the
+    box) close, go down to its mid-height and move 25 cm along its +y. Returns the median over
+    episodes of the mean contact load (N) and the share of episodes the 20 N reflex would have
+    stopped (median over 5 control steps above 20 N)."""
+    monkeypatch.setattr(scene, "HAND_PUSH_FRICTION", hand_friction)
+    cfg = task_config("push-grasp")
+    privileges = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        pregrasp_push_progress=(0.0, 0.0),
+        pregrasp_push_unturn_rad=0.0,
+        pregrasp_demo_episodes=0,
+    )
+    control = dataclasses.replace(cfg.control, reflex_force_n=None)
+    n = 48
+    env = BoxEnv(
+        cfg.replace(privileges=privileges, control=control),
+        n,
+        seed=2,
+        nthread=1,
+        help_starts=True,
+    )
+    env.set_privileges(3, 0.0, 0.06, 0)
+    env.reset(np.arange(n))
+    push = env.start_place == START_PLACES.index("push")
+    rot = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[push]
+    o = env._obj_qadr
+    yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])
+    along = np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=1)
+    box0, tcp0 = env.object_pos()[push].copy(), env.tcp_pos()[push].copy()
+    low = np.column_stack([tcp0[:, :2], box0[:, 2]])
+    obs, _ = env.observe()
+    loads = []
+    for target, steps in [(low, 25), (low + 0.25 * along, 60)]:
+        for _ in range(steps):
+            action = np.zeros((n, 9))
+            action[push, :6] = toward(obs[push], target, rot)
+            action[:, 6] = -1.0
+            obs = env.step(action).obs
+            loads.append(env.contact_load()[push])
+    moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
+    assert np.mean(moved > 0.1) >= 0.8, moved
+    pushing = np.array(loads[25:])
+    window = np.lib.stride_tricks.sliding_window_view(pushing, 5, axis=0)
+    stopped = (np.median(window, axis=-1) > 20.0).any(axis=0)
+    return float(np.median(pushing.mean(axis=0))), float(np.mean(stopped))
+
+
+def test_a_closed_hand_pushes_the_box_gently_where_a_rubber_grip_on_the_box_wedged_it(
+    monkeypatch,
+):
+    """The hand's housing and fingers meet the box at friction 0.5 (priority over the box's
+    1.0): the closed fingers push the box at mid-height with about 2 N on average, and the
+    reflex would stop few pushes. At 1.0 the same pushes press the box into the table (5 N on
+    average, three times more, where 3 N slides it) and a fifth of them would be stopped."""
+    gentle_load, gentle_stopped = _closed_push_from_push_starts(monkeypatch, 0.5)
+    wedged_load, wedged_stopped = _closed_push_from_push_starts(monkeypatch, 1.0)
+    assert gentle_load < 3.0 and gentle_stopped <= 0.1, (gentle_load, gentle_stopped)
+    assert wedged_load > 2 * gentle_load, (wedged_load, gentle_load)
+    assert wedged_stopped >= gentle_stopped + 0.1, (wedged_stopped, gentle_stopped)
+
+
+def test_the_arm_servos_stop_at_the_robots_joint_torque_limits():
+    """A joint target 1 rad away saturates every arm servo at robots/panda.toml's tau_max
+    (87 Nm, 12 Nm at the wrist), not the 4500 Nm/rad x 1 rad its gain asks for."""
+    env = make_env(3, 0.0)
+    tau_max = load_limits("panda").tau_max
+    env._ctrl[0, :7] = env.arm_q()[0] + np.where(np.arange(7) % 2 == 0, 1.0, -1.0) * 0.5
+    env.batch.step(nstep=1)
+    force = env.batch.bind("actuator_force")[0, :7]
+    np.testing.assert_allclose(np.abs(force), tau_max)
+
+
 def test_the_hand_contact_sensor_reads_the_hands_force_on_the_box():
     """The scripted pick of the 5 cm cube: no hand contact before the grasp; held still in
     the air, the hand carries the cube's weight, m g straight up."""
@@ -454,7 +530,7 @@ def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_t
     env = BoxEnv(cfg.replace(privileges=pc), n, seed=3, nthread=1, help_starts=True)
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))
-    push = _is_push_start(env)
+    push = env.start_place == START_PLACES.index("push")  # not the demo starts behind the box
     assert push.sum() > 20
     o = env._obj_qadr
     yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])

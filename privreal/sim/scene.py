@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from privreal.paths import panda_description_dir
-from privreal.robot.limits import sim_params
+from privreal.robot.limits import load_limits, sim_params
 
 TABLE_TOP_Z = 0.0
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -37,6 +37,11 @@ HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 HAND_BOX_HALF_M = (0.0316, 0.1022, 0.04595)
 HAND_BOX_POS_M = (0.0, -0.0018, 0.02005)
 ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
+# Friction of the hand's housing and the fingers' outer faces on the object (plastic and
+# aluminium on a box; the rubber pads keep 1.5). It takes precedence over the object's
+# (MuJoCo otherwise takes the larger, 1.0): at 1.0 a hand pushing the box at mid-height wedged
+# it against the table (kinematic pusher: 16 N mean where 3 N slides it; at 0.5, 3 N).
+HAND_PUSH_FRICTION = 0.5
 HARD_SOLIMP = [0.99, 0.999, 0.001, 0.5, 2.0]  # finger limits, finger coupling
 CONTACT_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]  # every geom
 ARM_DISTANCE_CUTOFF_M = 0.05  # arm-object distance sensors read at most this
@@ -119,6 +124,9 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
             g.contype = _HAND if body.name in HAND_BODIES else _ARM
             g.conaffinity = _VIRTUAL
             g.solref = [0.005, 1.0]
+            if body.name in HAND_BODIES and not g.name.endswith("_pad"):
+                g.friction = [HAND_PUSH_FRICTION, 0.005, 0.0001]
+                g.priority = 1
 
     for name in ARM_JOINTS:
         joint = spec.joint(name)
@@ -138,12 +146,17 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         eq.solref = [0.002, 1.0]
         eq.solimp = HARD_SOLIMP
 
+    # The servos' torques stop at the robot's joint limits (87 / 12 Nm), as in Menagerie's
+    # panda.xml, whose gains these are; without them two joints fought at +-500 Nm.
+    tau_max = load_limits("panda").tau_max
     for i, name in enumerate(ARM_JOINTS):
         joint = spec.joint(name)
         act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=sim["kp"][i], kv=sim["kp"][i] / 10.0)
         act.ctrlrange = joint.range
         act.ctrllimited = True
+        act.forcerange = [-tau_max[i], tau_max[i]]
+        act.forcelimited = True
     finger = spec.add_actuator(
         name="gripper", target=FINGER_JOINTS[0], trntype=mujoco.mjtTrn.mjTRN_JOINT
     )

@@ -3,8 +3,8 @@
 They drive exactly the code path a trained policy does (act -> clip -> IK -> physics).
 `pick_and_lift` reads only the policy observation and solves the task on a small cube that
 fits the gripper from above (`cube_config`), not on the 10 cm wide box. `push_turn_grasp`
-solves the real push-grasp in stage 3 from 8 of 64 default starts under the reflex (12
-without it; docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
+solves the real push-grasp in stage 3 from 17 of 64 default starts under the reflex
+(docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
 """
 
 import dataclasses
@@ -82,22 +82,26 @@ def pick_and_lift(obs: np.ndarray) -> np.ndarray:
 
 # Pointing down with the fingers along y: the side grasp turned 90 deg about x.
 PUSH_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]) @ SIDE_GRASP_ROT
+HIGH_M = 0.22  # above the table, m: where the push-turn-grasp turns the hand
 
 
 def push_turn_grasp(env: BoxEnv) -> dict:
     """Run the push-turn-grasp script in env 0 (already reset) until its end or the episode's.
 
-    From the env's start: turn to pointing down (fingers closed) behind the box's -y face,
-    push it until it overhangs the +y table edge by about 4 cm, back off and rise, turn back
-    for the side grasp beyond the edge, go down, move in 2.5 cm, close, lift to the goal.
-    Each move ends when the TCP is within 8 mm and 0.05 rad of its target or after a step
-    budget. It reads the box once per move and ignores its yaw. Returns success (bool), the
-    control steps used (to the success, if any), the box's overhang after the push (m) and
-    `qpos` (T, nq): the full state before each step up to the first success (all steps if
-    none), with `finger_target` (T,) m."""
+    From the env's start: turn to pointing down (fingers closed) at `HIGH_M` above the table
+    while moving over the box's -y face, go down behind it, push it until it overhangs the +y
+    table edge by about 4 cm, back off and rise to `HIGH_M`, move beyond the edge while
+    turning back for the side grasp, go down, move in 2.5 cm, close, lift to the goal. The
+    turns happen high: the hand is 20 cm long along its fingers' axis, and turning low it hit
+    the table or swept over the box's top. Each move ends when the TCP is within 8 mm and
+    0.05 rad of its target or after a step budget. It reads the box once per move and ignores
+    its yaw. Returns success (bool), the control steps used (to the success, if any), the
+    box's overhang after the push (m) and `qpos` (T, nq): the full state before each step up
+    to the first success (all steps if none), with `finger_target` (T,) m."""
     cfg = env.cfg
     edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     half_y, mid = env.half_size[0, 1], TABLE_TOP_Z + env.half_size[0, 2]
+    high = TABLE_TOP_Z + HIGH_M
     obs, _ = env.observe()
     state = {"obs": obs, "success": False, "qpos": [], "finger_target": []}
 
@@ -124,21 +128,23 @@ def push_turn_grasp(env: BoxEnv) -> dict:
     pushed = box
     try:
         behind = box[1] - half_y - 0.04
-        move((box[0], behind, mid + 0.12), PUSH_ROT, -1, 60)
-        move((box[0], behind, mid), PUSH_ROT, -1, 30)
+        move((box[0], behind, high), PUSH_ROT, -1, 40)
+        move((box[0], behind, mid), PUSH_ROT, -1, 40)
         push_to = edge + 0.04 - 2 * half_y - 0.026  # the TCP's y for a 4 cm overhang
-        move((env.object_pos()[0, 0], push_to, mid), PUSH_ROT, -1, 80)
+        move((env.object_pos()[0, 0], push_to, mid), PUSH_ROT, -1, 120)
         pushed = env.object_pos()[0].copy()
-        move((pushed[0], push_to - 0.02, mid), PUSH_ROT, -1, 6)
-        move((pushed[0], push_to - 0.02, mid + 0.12), PUSH_ROT, -1, 25)
+        back = env.tcp_pos()[0, 1] - 0.02
+        move((pushed[0], back, mid), PUSH_ROT, -1, 6)
+        move((pushed[0], back, high), PUSH_ROT, -1, 30)
         box = env.object_pos()[0].copy()
         end = box[1] + half_y
+        beyond = max(end, edge) + 0.08
         # 2.5 cm deep, but the TCP 1.5 cm beyond the edge: the lower finger (1 cm thick)
         # pressed on the table's edge face on a box that overhangs 3.4 cm.
         grasp_y = max(end - 0.025, edge + 0.015)
-        move((box[0], end + 0.06, mid + 0.12), SIDE_GRASP_ROT, 1, 50)
-        move((box[0], end + 0.06, mid), SIDE_GRASP_ROT, 1, 30)
-        move((box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 25)
+        move((box[0], beyond, high), SIDE_GRASP_ROT, 1, 40)
+        move((box[0], beyond, mid), SIDE_GRASP_ROT, 1, 40)
+        move((box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 30)
         move((box[0], grasp_y, mid), SIDE_GRASP_ROT, -1, 15)
         move((box[0], grasp_y, 0.2), SIDE_GRASP_ROT, -1, 30)
         move(env.goal[0], SIDE_GRASP_ROT, -1, 60)
