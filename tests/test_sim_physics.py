@@ -323,13 +323,11 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
     assert len(successes) >= 8 and np.mean(successes) >= 0.75, successes
 
 
-def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_real_table():
-    """Stages 2 and 3, not 1: some open starts point down (the fingers along the box's y)
-    behind its -y face. In stage 3 (no force) lowering the hand to the box's mid-height and
-    moving it 20 cm along the box's +y pushes the box without touching the table. Boxes at
-    their ordinary draw and every hand pointing down here (progress and unturn 0: the next
-    test has them)."""
-
+def _blind_push_config():
+    """push-grasp with every start a pre-grasp one, the push starts' boxes at their ordinary
+    draw and their hands pointing down (progress and unturn 0), no demo starts, and no reflex:
+    a few blind pushes (the target 5 mm below where the fingers can go, or the open finger
+    landing on the box's edge) press harder than 20 N; the tests measure the load instead."""
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
         cfg.privileges,
@@ -338,10 +336,18 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
         pregrasp_push_unturn_rad=0.0,
         pregrasp_demo_episodes=0,
     )
-    # No reflex: a few of these blind pushes (the target 5 mm below where the fingers can go,
-    # or the open finger landing on the box's edge) press harder than 20 N; see the load below.
     control = dataclasses.replace(cfg.control, reflex_force_n=None)
-    cfg = cfg.replace(privileges=privileges, control=control)
+    return cfg.replace(privileges=privileges, control=control)
+
+
+def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_real_table():
+    """Stages 2 and 3, not 1: some open starts point down (the fingers along the box's y)
+    behind its -y face. In stage 3 (no force) lowering the hand to the box's mid-height and
+    moving it 20 cm along the box's +y pushes the box without touching the table. Boxes at
+    their ordinary draw and every hand pointing down here (progress and unturn 0: the next
+    test has them)."""
+
+    cfg = _blind_push_config()
     n = 48
     env = BoxEnv(cfg, n, seed=2, nthread=1, help_starts=True)
     env.set_privileges(1, 0.3, 0.85, 0)
@@ -396,23 +402,8 @@ def _closed_push_from_push_starts(monkeypatch, hand_friction: float) -> tuple[fl
     episodes of the mean contact load (N) and the share of episodes the 20 N reflex would have
     stopped (median over 5 control steps above 20 N)."""
     monkeypatch.setattr(scene, "HAND_PUSH_FRICTION", hand_friction)
-    cfg = task_config("push-grasp")
-    privileges = dataclasses.replace(
-        cfg.privileges,
-        pregrasp_start_fraction=1.0,
-        pregrasp_push_progress=(0.0, 0.0),
-        pregrasp_push_unturn_rad=0.0,
-        pregrasp_demo_episodes=0,
-    )
-    control = dataclasses.replace(cfg.control, reflex_force_n=None)
     n = 48
-    env = BoxEnv(
-        cfg.replace(privileges=privileges, control=control),
-        n,
-        seed=2,
-        nthread=1,
-        help_starts=True,
-    )
+    env = BoxEnv(_blind_push_config(), n, seed=2, nthread=1, help_starts=True)
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))
     push = env.start_place == START_PLACES.index("push")
