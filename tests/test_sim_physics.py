@@ -264,10 +264,15 @@ def _into_grasp(env: BoxEnv, step=None) -> bool:
     return _drive(env, [*moves, *lift], step)
 
 
+def _box_yaw(env: BoxEnv) -> np.ndarray:
+    """(N,) rad: each box's yaw (it lies flat)."""
+    o = env._obj_qadr
+    return 2 * np.arctan2(env._qpos[:, o + 6], env._qpos[:, o + 3])
+
+
 def _box_frame(env: BoxEnv, points: np.ndarray) -> np.ndarray:
     """World points (N, 3) m in each env's box frame (x along the box, y out of its +y end)."""
-    o = env._obj_qadr
-    yaw = 2 * np.arctan2(env._qpos[:, o + 6], env._qpos[:, o + 3])
+    yaw = _box_yaw(env)
     d = points - env.object_pos()
     c, s = np.cos(yaw), np.sin(yaw)
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], axis=1)
@@ -323,6 +328,44 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
     assert len(successes) >= 8 and np.mean(successes) >= 0.75, successes
 
 
+DESCENT = 25  # control steps `_push_along_the_box` takes to lower the hand
+
+
+def _box_y_axis(env: BoxEnv) -> np.ndarray:
+    """(N, 3): each box's +y axis in the world (the box lies flat)."""
+    yaw = _box_yaw(env)
+    return np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=1)
+
+
+def _push_along_the_box(
+    env: BoxEnv, push: np.ndarray, grip: float, distance_m: float, steps: int
+) -> tuple[np.ndarray, ...]:
+    """The `push` envs' hands (pointing down behind their boxes) keep their orientation, go
+    down to the box's mid-height in `DESCENT` control steps, then toward `distance_m` along
+    its +y in `steps`, the fingers commanded `grip` (1 open, -1 closed). Returns the box's
+    travel along its +y (P,) m and, per control step (descent first), the robot-table force,
+    the contact load and the hand's force on the box along the push, (T, P) N each."""
+    n = env.num_envs
+    rot = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[push]
+    along = _box_y_axis(env)[push]
+    box0, tcp0 = env.object_pos()[push].copy(), env.tcp_pos()[push].copy()
+    low = np.column_stack([tcp0[:, :2], box0[:, 2]])
+    obs, _ = env.observe()
+    table_force, loads, hand_push = [], [], []
+    for target, count in [(low, DESCENT), (low + distance_m * along, steps)]:
+        for _ in range(count):
+            action = np.zeros((n, 9))
+            action[push, :6] = toward(obs[push], target, rot)
+            action[:, 6] = grip
+            result = env.step(action)
+            obs = result.obs
+            table_force.append(result.robot_table_force[push])
+            loads.append(env.contact_load()[push])
+            hand_push.append(np.sum(env.hand_object_contact()[1][push] * along, axis=1))
+    moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
+    return moved, np.array(table_force), np.array(loads), np.array(hand_push)
+
+
 def _blind_push_config():
     """push-grasp with every start a pre-grasp one, the push starts' boxes at their ordinary
     draw and their hands pointing down (progress and unturn 0), no demo starts, and no reflex:
@@ -366,33 +409,16 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     )
     rot = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[push]
     np.testing.assert_allclose(rot[:, 2, 2], -1.0, atol=0.01)  # pointing down
-    o = env._obj_qadr
-    yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])
-    along = np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=1)
+    along = _box_y_axis(env)[push]
     np.testing.assert_allclose(np.abs(np.sum(rot[:, :, 1] * along, axis=1)), 1.0, atol=0.01)
 
-    box0, tcp0 = env.object_pos()[push].copy(), env.tcp_pos()[push].copy()
-    low = np.column_stack([tcp0[:, :2], box0[:, 2]])
-    waypoints = [(low, 25), (low + 0.2 * along, 45)]
-    obs, _ = env.observe()
-    table_force, hand_push, loads = [], [], []
-    for target, steps in waypoints:
-        for _ in range(steps):
-            action = np.zeros((n, 9))
-            action[push, :6] = toward(obs[push], target, rot)
-            action[:, 6] = 1.0
-            result = env.step(action)
-            obs = result.obs
-            table_force.append(result.robot_table_force[push])
-            loads.append(env.contact_load()[push])
-            hand_push.append(np.sum(env.hand_object_contact()[1][push] * along, axis=1))
-    moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
+    moved, table_force, loads, hand_push = _push_along_the_box(env, push, 1.0, 0.2, 45)
     assert np.mean(moved > 0.1) >= 0.8, moved
     assert np.max(table_force) < 1.0
-    assert np.median(np.mean(loads[25:], axis=0)) < 5.0, "a push is gentle: 0-4.4 N mean"
+    assert np.median(np.mean(loads[DESCENT:], axis=0)) < 5.0, "a push is gentle: 0-4.4 N mean"
     # The hand's force along the push, averaged over the push's steps (touching or not): it
     # is the hand that pushes (sliding friction 0.3 kg x 9.81 x mu (0.7-1.3) = 2.1-3.8 N).
-    pushed = np.mean(hand_push[25:], axis=0)[moved > 0.1]
+    pushed = np.mean(hand_push[DESCENT:], axis=0)[moved > 0.1]
     assert np.all(pushed > 0.5), pushed
 
 
@@ -407,24 +433,9 @@ def _closed_push_from_push_starts(monkeypatch, hand_friction: float) -> tuple[fl
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))
     push = env.start_place == START_PLACES.index("push")
-    rot = env._site_xmat[:, env._tcp_site].reshape(-1, 3, 3)[push]
-    o = env._obj_qadr
-    yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])
-    along = np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=1)
-    box0, tcp0 = env.object_pos()[push].copy(), env.tcp_pos()[push].copy()
-    low = np.column_stack([tcp0[:, :2], box0[:, 2]])
-    obs, _ = env.observe()
-    loads = []
-    for target, steps in [(low, 25), (low + 0.25 * along, 60)]:
-        for _ in range(steps):
-            action = np.zeros((n, 9))
-            action[push, :6] = toward(obs[push], target, rot)
-            action[:, 6] = -1.0
-            obs = env.step(action).obs
-            loads.append(env.contact_load()[push])
-    moved = np.sum((env.object_pos()[push] - box0) * along, axis=1)
+    moved, _, loads, _ = _push_along_the_box(env, push, -1.0, 0.25, 60)
     assert np.mean(moved > 0.1) >= 0.8, moved
-    pushing = np.array(loads[25:])
+    pushing = loads[DESCENT:]
     window = np.lib.stride_tricks.sliding_window_view(pushing, 5, axis=0)
     stopped = (np.median(window, axis=-1) > 20.0).any(axis=0)
     return float(np.median(pushing.mean(axis=0))), float(np.mean(stopped))
@@ -445,8 +456,8 @@ def test_a_closed_hand_pushes_the_box_gently_where_a_rubber_grip_on_the_box_wedg
 
 
 def test_the_arm_servos_stop_at_the_robots_joint_torque_limits():
-    """A joint target 1 rad away saturates every arm servo at robots/panda.toml's tau_max
-    (87 Nm, 12 Nm at the wrist), not the 4500 Nm/rad x 1 rad its gain asks for."""
+    """A joint target half a radian away saturates every arm servo at robots/panda.toml's
+    tau_max (87 Nm, 12 Nm at the wrist), not the 1,000-2,250 Nm its gain asks for."""
     env = make_env(3, 0.0)
     tau_max = load_limits("panda").tau_max
     env._ctrl[0, :7] = env.arm_q()[0] + np.where(np.arange(7) % 2 == 0, 1.0, -1.0) * 0.5
@@ -523,8 +534,7 @@ def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_t
     env.reset(np.arange(n))
     push = env.start_place == START_PLACES.index("push")  # not the demo starts behind the box
     assert push.sum() > 20
-    o = env._obj_qadr
-    yaw = 2 * np.arctan2(env._qpos[push, o + 6], env._qpos[push, o + 3])
+    yaw = _box_yaw(env)[push]
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     overhang = env.object_pos()[push, 1] + np.cos(yaw) * cfg.scene.box_size_m[1] / 2 - edge_y
     assert np.max(overhang) <= pc.pregrasp_overhang_m + 1e-3
@@ -674,7 +684,7 @@ def test_pregrasp_boxes_lie_like_ordinary_starts_and_the_hand_turns_with_them():
     env.set_privileges(1, 0.3, 0.06, 0)
     env.reset(np.arange(96))
     box, tcp = env.object_pos(), env.tcp_pos()
-    yaw = 2 * np.arctan2(env._qpos[:, env._obj_qadr + 6], env._qpos[:, env._obj_qadr + 3])
+    yaw = _box_yaw(env)
     through = box[:, 1] < 0.15
     assert through.sum() > 20 and (~through).sum() > 20
     assert np.all(np.abs(box[through, :2] - [0.5, 0.0]) <= 0.08)
