@@ -37,10 +37,11 @@ HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 HAND_BOX_HALF_M = (0.0316, 0.1022, 0.04595)
 HAND_BOX_POS_M = (0.0, -0.0018, 0.02005)
 ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
-# Friction of the hand's housing and the fingers' outer faces on the object (plastic and
-# aluminium on a box; the rubber pads keep 1.5). It takes precedence over the object's
-# (MuJoCo otherwise takes the larger, 1.0): at 1.0 a hand pushing the box at mid-height wedged
-# it against the table (kinematic pusher: 16 N mean where 3 N slides it; at 0.5, 3 N).
+# Friction of the hand's housing and the fingers' outer faces on whatever they touch, the
+# object and the (virtual) table (plastic and aluminium; the rubber pads keep 1.5). It takes
+# precedence over the other geom's (MuJoCo otherwise takes the larger, the object's 1.0): at
+# 1.0 a hand pushing the box at mid-height wedged it against the table (kinematic pusher: 16 N
+# mean where 3 N slides it; at 0.5, 3 N).
 HAND_PUSH_FRICTION = 0.5
 HARD_SOLIMP = [0.99, 0.999, 0.001, 0.5, 2.0]  # finger limits, finger coupling
 CONTACT_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]  # every geom
