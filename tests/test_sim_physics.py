@@ -134,6 +134,13 @@ def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():
         assert np.linalg.norm(moved[:2]) < 1e-3, (stage, alpha)
 
 
+def test_the_beside_box_gate_gives_no_force_to_a_hand_over_the_box():
+    # The start's TCP is 4.6 cm over the box's top: the centre's gate (25.5 cm at alpha
+    # 0.85) lets the force move the box (the test above), the beside-box gate does not.
+    env = make_env(stage=2, delta_r=0.0, alpha=0.85, gate_beside_box=True)
+    assert np.linalg.norm(_push(env, (0.8, 0.0), steps=5)[:2]) < 1e-3
+
+
 def test_force_in_stage1_option_turns_it_on():
     env = make_env(stage=1, delta_r=0.3, alpha=0.85, force_in_stage1=True)
     assert _push(env, (0.0, -1.0))[1] < -0.02
