@@ -15,8 +15,9 @@ median closest TCP-to-box distance, the hand low behind the box at some point (t
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
 the table: where a hand push starts), the box moved more than 10 cm in x-y, the box fell off
 the table (the episode ended early), the reflex ended the episode, the fraction of steps
-with the gate open, and the steps with the box held (both pads within 3 mm) with the gate's
-share of them and the virtual force's mean component toward the TCP then (N), and the hand
+with the gate open and the share of those with the TCP over the box's highest corner, and
+the steps with the box held (both pads within 3 mm) with the gate's share of them and the
+virtual force's mean component toward the TCP then (N), and the hand
 riding on the box (a pad within 1 mm of it, the TCP 4 cm or more above its centre, the box
 resting on the table) for 1 s or more, and the share of steps riding; the resting box's mean
 x-y travel (m) and its shares by who moved it (`MOVERS`), and the hand's mean downward force
@@ -112,7 +113,7 @@ def probe(
             np.zeros(episodes, dtype=bool) for _ in range(7)
         )
         closest = np.full(episodes, np.inf)
-        gate_steps, steps = np.zeros(episodes), np.zeros(episodes)
+        gate_steps, gate_over_top, steps = (np.zeros(episodes) for _ in range(3))
         held_steps, held_gate, held_pull, riding = (np.zeros(episodes) for _ in range(4))
         travel = {mover: np.zeros(episodes) for mover in MOVERS}  # resting box's x-y path, m
         press, touch_steps = np.zeros(episodes), np.zeros(episodes)
@@ -164,6 +165,8 @@ def probe(
                 & env.box_resting()
             )
             gate_steps += active & env.gate
+            top_z = env.object_pos()[:, 2] + np.sum(np.abs(rot[:, 2, :]) * half, axis=1)
+            gate_over_top += active & env.gate & (env.tcp_pos()[:, 2] > top_z)
             steps += active
             fell |= active & result.terminated & ~result.reflex
             reflex |= active & result.reflex
@@ -180,6 +183,11 @@ def probe(
                 "box_fell": float(fell[sel].mean()) if sel.any() else None,
                 "reflex": float(reflex[sel].mean()) if sel.any() else None,
                 "gate_open": float(gate_steps[sel].sum() / steps[sel].sum()) if sel.any() else None,
+                "gate_open_over_top": (
+                    float(gate_over_top[sel].sum() / gate_steps[sel].sum())
+                    if gate_steps[sel].sum()
+                    else None
+                ),
                 "riding_1s": float(np.mean(riding[sel] >= 1.0 / env.dt)) if sel.any() else None,
                 "riding_steps": float(riding[sel].sum() / steps[sel].sum()) if sel.any() else None,
                 "held_steps": int(held_steps[sel].sum()),
