@@ -18,25 +18,25 @@ def gate_open(
     delta_v_mps: float,
 ) -> np.ndarray:
     """B(x): ||p_obj - p_tcp|| < delta_p * alpha and ||v_obj - v_tcp|| < delta_v * alpha, (N,).
-    p_obj is the object's centre, or `beside_box_point`'s point."""
+    p_obj is the object's centre, or `nearest_box_point`'s point."""
     near = np.linalg.norm(p_obj - p_tcp, axis=-1) < delta_p_m * alpha
     together = np.linalg.norm(v_obj - v_tcp, axis=-1) < delta_v_mps * alpha
     return near & together
 
 
-def beside_box_point(
-    p: np.ndarray, centre: np.ndarray, rot: np.ndarray, half: np.ndarray
+def nearest_box_point(
+    p: np.ndarray, centre: np.ndarray, rot: np.ndarray, half: np.ndarray, max_over_top_m
 ) -> np.ndarray:
-    """Where the gate measures from with `PrivilegeConfig.gate_beside_box`: the point of each
-    box nearest to `p` (p itself inside it), or, where p is above the box's highest corner
-    (over the box, where a hand cannot push it sideways), a point at infinity, (N, 3) m.
+    """Where the gate measures from with `PrivilegeConfig.gate_over_top_m`: the point of each
+    box nearest to `p` (p itself inside it), or a point at infinity where p is more than
+    `max_over_top_m` (N,) or scalar m above the box's highest corner, (N, 3) m.
 
     p, centre: (N, 3) m, world; rot: (N, 3, 3) box to world; half: (N, 3) m, half extents.
     """
     local = np.einsum("nji,nj->ni", rot, p - centre)  # R^T (p - centre)
     nearest = centre + np.einsum("nij,nj->ni", rot, np.clip(local, -half, half))
     top_z = centre[:, 2] + np.sum(np.abs(rot[:, 2, :]) * half, axis=1)
-    nearest[p[:, 2] > top_z] = np.inf
+    nearest[p[:, 2] - top_z > max_over_top_m] = np.inf
     return nearest
 
 

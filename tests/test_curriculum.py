@@ -7,7 +7,7 @@ import pytest
 
 from privreal.curriculum import Curriculum
 from privreal.errors import BadInput
-from privreal.privileges import beside_box_point, gate_open, virtual_force
+from privreal.privileges import gate_open, nearest_box_point, virtual_force
 from privreal.tasks.config import PrivilegeConfig
 
 CFG = PrivilegeConfig(success_window=10)
@@ -106,10 +106,10 @@ def test_gate_truth_table(dist_m, rel_speed, alpha, expected):
     assert math.isclose(CFG.delta_p_m, 0.3) and math.isclose(CFG.delta_v_mps, 0.25)
 
 
-def test_beside_box_point_is_the_nearest_point_of_the_box_and_none_over_its_top():
+def test_nearest_box_point_and_the_gate_from_it_over_the_boxs_top():
     # A 15 x 10 x 6 cm box at (0.5, 0, 0.03) turned 90 deg about z: its long side along y.
     turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    n = 4
+    n = 5
     centre, rot = np.tile([0.5, 0.0, 0.03], (n, 1)), np.tile(turn, (n, 1, 1))
     half = np.tile([0.075, 0.05, 0.03], (n, 1))
     p = np.array(
@@ -117,19 +117,23 @@ def test_beside_box_point_is_the_nearest_point_of_the_box_and_none_over_its_top(
             [0.5, -0.12, 0.02],  # behind the -y end, below the top: 4.5 cm from it
             [0.6, 0.01, 0.03],  # beside the +x side
             [0.5, 0.01, 0.02],  # inside: the point itself
-            [0.5, 0.0, 0.07],  # over the top: no point
+            [0.5, 0.0, 0.07],  # 1 cm over the top
+            [0.5, 0.0, 0.1],  # 4 cm over the top
         ]
     )
-    got = beside_box_point(p, centre, rot, half)
-    np.testing.assert_allclose(got[:3], [[0.5, -0.075, 0.02], [0.55, 0.01, 0.03], p[2]], atol=1e-12)
-    assert np.all(np.isinf(got[3]))
-    # The gate from these points at alpha 0.2 (6 cm): open but over the top, where the
-    # centre's 4 cm would have opened it.
-    zero = np.zeros((n, 3))
-    opened = gate_open(got, p, zero, zero, np.full(n, 0.2), delta_p_m=0.3, delta_v_mps=0.25)
-    assert opened.tolist() == [True, True, True, False]
-    from_centre = gate_open(centre, p, zero, zero, np.full(n, 0.2), 0.3, 0.25)
-    assert from_centre.tolist() == [False, False, True, True]
+    expected = [[0.5, -0.075, 0.02], [0.55, 0.01, 0.03], p[2], [0.5, 0.0, 0.06], [0.5, 0.0, 0.06]]
+    np.testing.assert_allclose(nearest_box_point(p, centre, rot, half, 0.05), expected, atol=1e-12)
+    only_below_top = nearest_box_point(p, centre, rot, half, 0.0)
+    np.testing.assert_allclose(only_below_top[:3], expected[:3], atol=1e-12)
+    assert np.all(np.isinf(only_below_top[3:]))
+    # The gate at alpha 0.2 (6 cm): from the nearest points with 0.1 m x alpha = 2 cm over
+    # the top allowed, all but the hand 4 cm over it; from the centre, only those within 6 cm.
+    zero, alpha = np.zeros((n, 3)), np.full(n, 0.2)
+    point = nearest_box_point(p, centre, rot, half, 0.1 * alpha)
+    opened = gate_open(point, p, zero, zero, alpha, delta_p_m=0.3, delta_v_mps=0.25)
+    assert opened.tolist() == [True, True, True, True, False]
+    from_centre = gate_open(centre, p, zero, zero, alpha, delta_p_m=0.3, delta_v_mps=0.25)
+    assert from_centre.tolist() == [False, False, True, True, False]
 
 
 @pytest.mark.parametrize(

@@ -134,11 +134,14 @@ def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():
         assert np.linalg.norm(moved[:2]) < 1e-3, (stage, alpha)
 
 
-def test_the_beside_box_gate_gives_no_force_to_a_hand_over_the_box():
-    # The start's TCP is 4.6 cm over the box's top: the centre's gate (25.5 cm at alpha
-    # 0.85) lets the force move the box (the test above), the beside-box gate does not.
-    env = make_env(stage=2, delta_r=0.0, alpha=0.85, gate_beside_box=True)
-    assert np.linalg.norm(_push(env, (0.8, 0.0), steps=5)[:2]) < 1e-3
+def test_the_gate_from_the_boxs_nearest_point_admits_a_hand_over_its_top_only_so_high():
+    # The start's TCP is 9 cm straight over the box's top: at alpha 0.85, 0.15 m x alpha
+    # (12.75 cm) lets the force push the box (as the centre's gate does, the test above),
+    # 0.1 m x alpha (8.5 cm) does not.
+    for over_top_m, pushes in ((0.15, True), (0.1, False)):
+        env = make_env(stage=2, delta_r=0.0, alpha=0.85, gate_over_top_m=over_top_m)
+        moved = np.linalg.norm(_push(env, (0.8, 0.0), steps=5)[:2])
+        assert (moved > 0.02) if pushes else (moved < 1e-3), (over_top_m, moved)
 
 
 def test_force_in_stage1_option_turns_it_on():

@@ -130,12 +130,13 @@ class PrivilegeConfig:
     delta_v_mps: float = 0.25
     force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
     force_scales_with_alpha: bool = True
-    # On: the gate's distance is from the TCP to the box's nearest point, and the gate stays
-    # shut while the TCP is above the box's top: it opens for a hand beside the box, where a
-    # hand pushes, and at the floor (1.8 cm, 1.5 cm/s) only for one touching the box and
-    # moving with it. Off: from the TCP to the box's centre, which from alpha ~0.2 admits only
-    # a hand over the box's top (docs/RESULTS.md, section 12).
-    gate_beside_box: bool = False
+    # None: the gate's distance is from the TCP to the box's centre. A value h (m): from the
+    # TCP to the box's nearest point, and the gate stays shut while the TCP is more than
+    # h x alpha above the box's top. The centre's gate admits a hand hovering over the box
+    # (the stage-2 policy's, 3-4 cm over its top, was there in 0.92 of its gate-open steps)
+    # as long as it admits a hand pushing beside it; h x alpha brings the hover down, beside
+    # the box, as alpha falls (0: only below the top). docs/RESULTS.md, section 12.
+    gate_over_top_m: float | None = None
     force_in_stage1: bool = False
     # On: the force pushes like a contact, its x-y component toward the TCP removed (none
     # with the TCP within 1 cm of straight above the centre), so a hand waiting at the grasp

@@ -12,7 +12,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from privreal.privileges import beside_box_point, gate_open, virtual_force
+from privreal.privileges import gate_open, nearest_box_point, virtual_force
 from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
 from privreal.tasks.config import PrivilegeConfig, TaskConfig
@@ -609,10 +609,11 @@ class BoxEnv:
         v_obj = self._qvel[:, self._obj_dadr : self._obj_dadr + 3].copy()
         v_tcp = (p_tcp - self.tcp_prev) / self.dt
         pc = cfg.privileges
-        if pc.gate_beside_box:
-            p_gate = beside_box_point(p_tcp, p_obj, self._object_rot(), self.half_size)
-        else:
+        if pc.gate_over_top_m is None:
             p_gate = p_obj
+        else:
+            over_top = pc.gate_over_top_m * self.alpha
+            p_gate = nearest_box_point(p_tcp, p_obj, self._object_rot(), self.half_size, over_top)
         self.gate = (
             gate_open(p_gate, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m, pc.delta_v_mps)
             & self._force_active()
