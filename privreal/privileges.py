@@ -25,7 +25,11 @@ def gate_open(
 
 
 def nearest_box_point(
-    p: np.ndarray, centre: np.ndarray, rot: np.ndarray, half: np.ndarray, max_over_top_m
+    p: np.ndarray,
+    centre: np.ndarray,
+    rot: np.ndarray,
+    half: np.ndarray,
+    max_over_top_m: np.ndarray | float,
 ) -> np.ndarray:
     """Where the gate measures from with `PrivilegeConfig.gate_over_top_m`: the point of each
     box nearest to `p` (p itself inside it), or a point at infinity where p is more than
