@@ -165,7 +165,7 @@ def probe(
                 & env.box_resting()
             )
             gate_steps += active & env.gate
-            top_z = env.object_pos()[:, 2] + np.sum(np.abs(rot[:, 2, :]) * half, axis=1)
+            top_z = 2 * env.object_pos()[:, 2] - env.lowest_corner_z()  # the highest corner
             gate_over_top += active & env.gate & (env.tcp_pos()[:, 2] > top_z)
             steps += active
             fell |= active & result.terminated & ~result.reflex
