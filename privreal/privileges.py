@@ -44,6 +44,27 @@ def nearest_box_point(
     return nearest
 
 
+def force_schedule(
+    alpha: np.ndarray,
+    force_max_n: float,
+    scales_with_alpha: bool,
+    fade_alpha: float | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The alpha the gate's thresholds use and the force's strength at curriculum alpha (N,).
+
+    Returns (gate_alpha (N,), force_n (N,) N). Without `fade_alpha` the gate uses alpha and the
+    force is force_max_n, times alpha if `scales_with_alpha`. With it (PrivilegeConfig.
+    force_fade_alpha), the gate uses max(alpha, fade_alpha) and the force is
+    force_max_n x min(1, alpha / fade_alpha).
+    """
+    alpha = np.asarray(alpha, dtype=float)
+    if fade_alpha is None:
+        return alpha, force_max_n * (alpha if scales_with_alpha else np.ones_like(alpha))
+    if scales_with_alpha:
+        raise ValueError("force_fade_alpha needs force_scales_with_alpha off")
+    return np.maximum(alpha, fade_alpha), force_max_n * np.minimum(1.0, alpha / fade_alpha)
+
+
 def virtual_force(
     action_xy: np.ndarray,
     on: np.ndarray,

@@ -7,7 +7,7 @@ import pytest
 
 from privreal.curriculum import Curriculum
 from privreal.errors import BadInput
-from privreal.privileges import gate_open, nearest_box_point, virtual_force
+from privreal.privileges import force_schedule, gate_open, nearest_box_point, virtual_force
 from privreal.tasks.config import PrivilegeConfig
 
 CFG = PrivilegeConfig(success_window=10)
@@ -151,3 +151,17 @@ def test_virtual_force_push_only(away, action, expected):
     np.testing.assert_allclose(force[0], [*expected, 0.0], atol=1e-12)
     off = virtual_force(np.array([action]), np.array([False]), np.array([3.0]), np.array([away]))
     np.testing.assert_array_equal(off, 0.0)
+
+
+def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
+    alpha = np.array([0.85, 0.06, 0.03, 0.006])
+    gate, force = force_schedule(alpha, 6.0, scales_with_alpha=False, fade_alpha=None)
+    np.testing.assert_allclose(gate, alpha)
+    np.testing.assert_allclose(force, [6.0, 6.0, 6.0, 6.0])
+    gate, force = force_schedule(alpha, 6.0, scales_with_alpha=True, fade_alpha=None)
+    np.testing.assert_allclose(force, [5.1, 0.36, 0.18, 0.036])
+    gate, force = force_schedule(alpha, 6.0, scales_with_alpha=False, fade_alpha=0.06)
+    np.testing.assert_allclose(gate, [0.85, 0.06, 0.06, 0.06])
+    np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
+    with pytest.raises(ValueError, match="force_scales_with_alpha off"):
+        force_schedule(alpha, 6.0, scales_with_alpha=True, fade_alpha=0.06)

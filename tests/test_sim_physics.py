@@ -144,6 +144,30 @@ def test_the_gate_from_the_boxs_nearest_point_admits_a_hand_over_its_top_only_so
         assert (moved > 0.02) if pushes else (moved < 1e-3), (over_top_m, moved)
 
 
+def test_the_force_fades_below_force_fade_alpha_while_the_gate_stays_there():
+    # The start's TCP is 12 cm from the box's centre; delta_p 2.3 m admits it at alpha 0.06
+    # (13.8 cm), not at 0.045 (10.4 cm); the velocity term is left out (100 m/s).
+    def pushed(alpha: float, fade: float | None) -> np.ndarray:
+        env = make_env(
+            stage=2,
+            delta_r=0.0,
+            alpha=alpha,
+            delta_p_m=2.3,
+            delta_v_mps=100.0,
+            force_scales_with_alpha=False,
+            force_fade_alpha=fade,
+        )
+        return _push(env, (1.0, 0.0), steps=5)
+
+    # Faded to 6 N x 0.045 / 0.06 = 4.5 N on the 0.3 kg box at friction 1.0 (2.94 N): it
+    # slides 1/2 (4.5 - 2.94) / 0.3 (0.2 s)^2 = 0.104 m in the five 40 ms steps.
+    np.testing.assert_allclose(
+        pushed(0.045, 0.06)[0], 0.5 * (4.5 - 0.3 * 9.81) / 0.3 * 0.04, rtol=0.1
+    )
+    assert abs(pushed(0.045, None)[0]) < 1e-3  # without the fade the gate shuts at 0.045
+    assert abs(pushed(0.02, 0.06)[0]) < 1e-3  # 2 N does not slide it
+
+
 def test_force_in_stage1_option_turns_it_on():
     env = make_env(stage=1, delta_r=0.3, alpha=0.85, force_in_stage1=True)
     assert _push(env, (0.0, -1.0))[1] < -0.02

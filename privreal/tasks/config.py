@@ -137,6 +137,14 @@ class PrivilegeConfig:
     # as long as it admits a hand pushing beside it; h x alpha brings the hover down, beside
     # the box, as alpha falls (0: only below the top). docs/RESULTS.md, section 12.
     gate_over_top_m: float | None = None
+    # None: gate and force follow alpha down to alpha_min, then stage 3. A value a (between
+    # alpha_min and alpha_start, with force_scales_with_alpha off): below alpha a the gate's
+    # thresholds stay where they are at a, and the force fades as force_max_n x alpha / a,
+    # so the promotions from a to alpha_min take the force's strength away from a hand the
+    # gate already holds at the box's side (a = 0.06, alpha_min = 0.01: 6 N -> 1 N, where
+    # sliding the nominal box takes about 3 N). The gate alone at its floor handed over to
+    # stage 3 a hand that waited for the force (docs/RESULTS.md, sections 12-13).
+    force_fade_alpha: float | None = None
     force_in_stage1: bool = False
     # On: the force pushes like a contact, its x-y component toward the TCP removed (none
     # with the TCP within 1 cm of straight above the centre), so a hand waiting at the grasp

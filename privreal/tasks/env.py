@@ -12,7 +12,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from privreal.privileges import gate_open, nearest_box_point, virtual_force
+from privreal.privileges import force_schedule, gate_open, nearest_box_point, virtual_force
 from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
 from privreal.tasks.config import PrivilegeConfig, TaskConfig
@@ -609,19 +609,21 @@ class BoxEnv:
         v_obj = self._qvel[:, self._obj_dadr : self._obj_dadr + 3].copy()
         v_tcp = (p_tcp - self.tcp_prev) / self.dt
         pc = cfg.privileges
+        gate_alpha, force_n = force_schedule(
+            self.alpha, pc.force_max_n, pc.force_scales_with_alpha, pc.force_fade_alpha
+        )
         if pc.gate_over_top_m is None:
             p_gate = p_obj
         else:
-            over_top = pc.gate_over_top_m * self.alpha
+            over_top = pc.gate_over_top_m * gate_alpha
             p_gate = nearest_box_point(p_tcp, p_obj, self._object_rot(), self.half_size, over_top)
         self.gate = (
-            gate_open(p_gate, p_tcp, v_obj, v_tcp, self.alpha, pc.delta_p_m, pc.delta_v_mps)
+            gate_open(p_gate, p_tcp, v_obj, v_tcp, gate_alpha, pc.delta_p_m, pc.delta_v_mps)
             & self._force_active()
         )
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
-        scale = pc.force_max_n * (self.alpha if pc.force_scales_with_alpha else 1.0)
-        scale = np.broadcast_to(scale, self.alpha.shape)
+        scale = np.broadcast_to(force_n, self.alpha.shape)
         away = p_obj - p_tcp if pc.force_push_only else None
         self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, scale, away)
         self.tcp_prev = p_tcp
