@@ -125,7 +125,9 @@ def probe(
             box_xy, resting = env.object_pos()[:, :2].copy(), env.box_resting()
             result = env.step(policy(obs))
             on_table = active & resting & ~(result.terminated | result.truncated)
-            path = np.where(on_table, np.linalg.norm(env.object_pos()[:, :2] - box_xy, axis=1), 0)
+            step_travel = np.where(
+                on_table, np.linalg.norm(env.object_pos()[:, :2] - box_xy, axis=1), 0
+            )
             touching, hand_force = env.hand_object_contact()
             touching = touching > 0
             movers = (
@@ -135,7 +137,7 @@ def probe(
                 ~env.gate & ~touching,
             )
             for mover, moving in zip(MOVERS, movers, strict=True):
-                travel[mover] += np.where(moving, path, 0.0)
+                travel[mover] += np.where(moving, step_travel, 0.0)
             touch_steps += on_table & touching
             press -= np.where(on_table & touching, hand_force[:, 2], 0.0)
             held_steps += held
