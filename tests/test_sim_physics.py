@@ -456,6 +456,46 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     assert np.all(pushed > 0.5), pushed
 
 
+def test_at_the_floor_only_the_touch_gate_opens_on_a_hand_pushing_the_box():
+    """Stage 2 at alpha 0.06 with the gate from the box's nearest point: closed hands pushing
+    the box 25 cm from the push starts never open the distance-and-velocity gate (1.8 cm,
+    1.5 cm/s); with `gate_on_touch` it is open in every step after one that ended touching,
+    and in no other."""
+    cfg = _blind_push_config()
+    privileges = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_without_force=False,
+        gate_over_top_m=0.12,
+        force_scales_with_alpha=False,
+    )
+    for on_touch in (False, True):
+        env = BoxEnv(
+            cfg.replace(privileges=dataclasses.replace(privileges, gate_on_touch=on_touch)),
+            48,
+            seed=2,
+            nthread=1,
+            help_starts=True,
+        )
+        env.set_privileges(2, 0.0, 0.06, 0)
+        env.reset(np.arange(48))
+        push = env.start_place == START_PLACES.index("push")
+        gate, touched = [], []
+        step = env.step
+
+        def recording_step(action, step=step, env=env, push=push, gate=gate, touched=touched):
+            result = step(action)
+            gate.append(env.gate[push].copy())  # decided from the step before's contacts
+            touched.append(env.hand_object_contact()[0][push] > 0)
+            return result
+
+        env.step = recording_step
+        moved, *_ = _push_along_the_box(env, push, -1.0, 0.25, 60)
+        gate, touched = np.array(gate)[1:], np.array(touched)[:-1]
+        assert push.sum() >= 8 and np.median(moved) > 0.1 and touched.mean() > 0.1
+        assert not gate[~touched].any()
+        assert gate[touched].all() if on_touch else not gate[touched].any()
+
+
 def _closed_push_from_push_starts(monkeypatch, hand_friction: float) -> tuple[float, float]:
     """Stage 3, no reflex: from 48 starts, the push starts' hands (pointing down behind the
     box) close, go down to its mid-height and move 25 cm along its +y. Returns the median over

@@ -145,6 +145,13 @@ class PrivilegeConfig:
     # sliding the nominal box takes about 3 N). The gate alone at its floor handed over to
     # stage 3 a hand that waited for the force (docs/RESULTS.md, sections 12-13).
     force_fade_alpha: float | None = None
+    # On: the gate also opens while the hand or a finger touches the box (and, with
+    # gate_over_top_m, the TCP is within its allowance over the box's top), whatever the
+    # distance and velocity terms say. At the floor those terms shut the gate on a hand
+    # pushing the box (its TCP 2.5-3.1 cm from the face it pushes, the box chattering at
+    # +-8 cm/s) and admit one hovering beside it, so the force never acted with the hand on
+    # the box (docs/RESULTS.md, section 13).
+    gate_on_touch: bool = False
     force_in_stage1: bool = False
     # On: the force pushes like a contact, its x-y component toward the TCP removed (none
     # with the TCP within 1 cm of straight above the centre), so a hand waiting at the grasp

@@ -617,10 +617,10 @@ class BoxEnv:
         else:
             over_top = pc.gate_over_top_m * gate_alpha
             p_gate = nearest_box_point(p_tcp, p_obj, self._object_rot(), self.half_size, over_top)
-        self.gate = (
-            gate_open(p_gate, p_tcp, v_obj, v_tcp, gate_alpha, pc.delta_p_m, pc.delta_v_mps)
-            & self._force_active()
-        )
+        self.gate = gate_open(p_gate, p_tcp, v_obj, v_tcp, gate_alpha, pc.delta_p_m, pc.delta_v_mps)
+        if pc.gate_on_touch:  # the last substep's contacts; p_gate is infinite over the top
+            self.gate |= (self.hand_object_contact()[0] > 0) & np.isfinite(p_gate[:, 0])
+        self.gate &= self._force_active()
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
         scale = np.broadcast_to(force_n, self.alpha.shape)
