@@ -623,9 +623,8 @@ class BoxEnv:
         self.gate &= self._force_active()
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
-        scale = np.broadcast_to(force_n, self.alpha.shape)
         away = p_obj - p_tcp if pc.force_push_only else None
-        self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, scale, away)
+        self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, force_n, away)
         self.tcp_prev = p_tcp
 
         if self.record:
