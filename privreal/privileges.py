@@ -49,20 +49,22 @@ def force_schedule(
     force_max_n: float,
     scales_with_alpha: bool,
     fade_alpha: float | None,
+    fade_shrinks_gate: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The alpha the gate's thresholds use and the force's strength at curriculum alpha (N,).
 
     Returns (gate_alpha (N,), force_n (N,) N). Without `fade_alpha` the gate uses alpha and the
     force is force_max_n, times alpha if `scales_with_alpha`. With it (PrivilegeConfig.
-    force_fade_alpha), the gate uses max(alpha, fade_alpha) and the force is
-    force_max_n x min(1, alpha / fade_alpha).
+    force_fade_alpha), the gate uses max(alpha, fade_alpha), or alpha if `fade_shrinks_gate`,
+    and the force is force_max_n x min(1, alpha / fade_alpha).
     """
     alpha = np.asarray(alpha, dtype=float)
     if fade_alpha is None:
         return alpha, force_max_n * (alpha if scales_with_alpha else np.ones_like(alpha))
     if scales_with_alpha:
         raise ValueError("force_fade_alpha needs force_scales_with_alpha off")
-    return np.maximum(alpha, fade_alpha), force_max_n * np.minimum(1.0, alpha / fade_alpha)
+    gate_alpha = alpha if fade_shrinks_gate else np.maximum(alpha, fade_alpha)
+    return gate_alpha, force_max_n * np.minimum(1.0, alpha / fade_alpha)
 
 
 def virtual_force(

@@ -163,5 +163,8 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     gate, force = force_schedule(alpha, 6.0, scales_with_alpha=False, fade_alpha=0.06)
     np.testing.assert_allclose(gate, [0.85, 0.06, 0.06, 0.06])
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
+    gate, force = force_schedule(alpha, 6.0, False, 0.06, fade_shrinks_gate=True)
+    np.testing.assert_allclose(gate, alpha)
+    np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
     with pytest.raises(ValueError, match="force_scales_with_alpha off"):
         force_schedule(alpha, 6.0, scales_with_alpha=True, fade_alpha=0.06)

@@ -144,10 +144,10 @@ def test_the_gate_from_the_boxs_nearest_point_admits_a_hand_over_its_top_only_so
         assert (moved > 0.02) if pushes else (moved < 1e-3), (over_top_m, moved)
 
 
-def test_the_force_fades_below_force_fade_alpha_while_the_gate_stays_there():
+def test_the_force_fades_below_force_fade_alpha_while_the_gate_stays_there_or_shrinks():
     # The start's TCP is 12 cm from the box's centre; delta_p 2.3 m admits it at alpha 0.06
     # (13.8 cm), not at 0.045 (10.4 cm); the velocity term is left out (100 m/s).
-    def pushed(alpha: float, fade: float | None) -> np.ndarray:
+    def pushed(alpha: float, fade: float | None, shrinks: bool = False) -> np.ndarray:
         env = make_env(
             stage=2,
             delta_r=0.0,
@@ -156,6 +156,7 @@ def test_the_force_fades_below_force_fade_alpha_while_the_gate_stays_there():
             delta_v_mps=100.0,
             force_scales_with_alpha=False,
             force_fade_alpha=fade,
+            fade_shrinks_gate=shrinks,
         )
         return _push(env, (1.0, 0.0), steps=5)
 
@@ -165,6 +166,7 @@ def test_the_force_fades_below_force_fade_alpha_while_the_gate_stays_there():
         pushed(0.045, 0.06)[0], 0.5 * (4.5 - 0.3 * 9.81) / 0.3 * 0.04, rtol=0.1
     )
     assert abs(pushed(0.045, None)[0]) < 1e-3  # without the fade the gate shuts at 0.045
+    assert abs(pushed(0.045, 0.06, shrinks=True)[0]) < 1e-3  # and so it does with the fade
     assert abs(pushed(0.02, 0.06)[0]) < 1e-3  # 2 N does not slide it
 
 

@@ -145,6 +145,12 @@ class PrivilegeConfig:
     # sliding the nominal box takes about 3 N). The gate alone at its floor handed over to
     # stage 3 a hand that waited for the force (docs/RESULTS.md, sections 12-13).
     force_fade_alpha: float | None = None
+    # On (with force_fade_alpha): below alpha a the gate's distance and velocity thresholds go
+    # on shrinking with alpha while the force fades, so with gate_on_touch it is the touch
+    # that keeps the force, not a hand waiting within the floor's 1.8 cm and 1.5 cm/s: the
+    # force and the hand pushed together for 0.04-0.06 of the box's travel with the
+    # thresholds held (docs/RESULTS.md, sections 13-14).
+    fade_shrinks_gate: bool = False
     # On: the gate also opens while the hand or a finger touches the box (and, with
     # gate_over_top_m, the TCP is within its allowance over the box's top), whatever the
     # distance and velocity terms say. At the floor those terms shut the gate on a hand

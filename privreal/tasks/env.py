@@ -610,7 +610,11 @@ class BoxEnv:
         v_tcp = (p_tcp - self.tcp_prev) / self.dt
         pc = cfg.privileges
         gate_alpha, force_n = force_schedule(
-            self.alpha, pc.force_max_n, pc.force_scales_with_alpha, pc.force_fade_alpha
+            self.alpha,
+            pc.force_max_n,
+            pc.force_scales_with_alpha,
+            pc.force_fade_alpha,
+            pc.fade_shrinks_gate,
         )
         if pc.gate_over_top_m is None:
             p_gate = p_obj
