@@ -60,6 +60,8 @@ def force_schedule(
     """
     alpha = np.asarray(alpha, dtype=float)
     if fade_alpha is None:
+        if fade_shrinks_gate:
+            raise ValueError("fade_shrinks_gate needs force_fade_alpha")
         return alpha, force_max_n * (alpha if scales_with_alpha else np.ones_like(alpha))
     if scales_with_alpha:
         raise ValueError("force_fade_alpha needs force_scales_with_alpha off")

@@ -168,3 +168,5 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
     with pytest.raises(ValueError, match="force_scales_with_alpha off"):
         force_schedule(alpha, 6.0, scales_with_alpha=True, fade_alpha=0.06)
+    with pytest.raises(ValueError, match="needs force_fade_alpha"):
+        force_schedule(alpha, 6.0, False, None, fade_shrinks_gate=True)
