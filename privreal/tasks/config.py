@@ -147,9 +147,10 @@ class PrivilegeConfig:
     force_fade_alpha: float | None = None
     # On (with force_fade_alpha): below alpha a the gate's distance and velocity thresholds go
     # on shrinking with alpha while the force fades, so with gate_on_touch it is the touch
-    # that keeps the force, not a hand waiting within the floor's 1.8 cm and 1.5 cm/s: the
-    # force and the hand pushed together for 0.04-0.06 of the box's travel with the
-    # thresholds held (docs/RESULTS.md, sections 13-14).
+    # that keeps the force, not a hand waiting within the floor's 1.8 cm and 1.5 cm/s (with
+    # the thresholds held the force and the hand pushed together for 0.03-0.06 of the box's
+    # travel). Off by default: shrinking them by one level cost 0.1-0.2 of stage-2 success
+    # without the hand taking over the push (docs/RESULTS.md, sections 13-14).
     fade_shrinks_gate: bool = False
     # On: the gate also opens while the hand or a finger touches the box (and, with
     # gate_over_top_m, the TCP is within its allowance over the box's top), whatever the
