@@ -9,17 +9,20 @@ PUSH_ONLY_MIN_OFFSET_M = 0.01  # a TCP this close to above the centre may drag a
 
 
 def gate_open(
-    p_obj: np.ndarray,
-    p_tcp: np.ndarray,
+    distance_m: np.ndarray,
     v_obj: np.ndarray,
     v_tcp: np.ndarray,
     alpha: np.ndarray,
     delta_p_m: float,
     delta_v_mps: float,
 ) -> np.ndarray:
-    """B(x): ||p_obj - p_tcp|| < delta_p * alpha and ||v_obj - v_tcp|| < delta_v * alpha, (N,).
-    p_obj is the object's centre, or `nearest_box_point`'s point."""
-    near = np.linalg.norm(p_obj - p_tcp, axis=-1) < delta_p_m * alpha
+    """B(x): distance < delta_p * alpha and ||v_obj - v_tcp|| < delta_v * alpha, (N,).
+
+    distance_m (N,) m: the paper's ||p_obj - p_tcp|| from the object's centre or from
+    `nearest_box_point`'s point, or the hand's signed distance to the box
+    (`PrivilegeConfig.gate_from_hand`); inf shuts the gate.
+    """
+    near = np.asarray(distance_m) < delta_p_m * alpha
     together = np.linalg.norm(v_obj - v_tcp, axis=-1) < delta_v_mps * alpha
     return near & together
 

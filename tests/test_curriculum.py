@@ -101,7 +101,8 @@ def test_gate_truth_table(dist_m, rel_speed, alpha, expected):
     p_obj = np.array([[dist_m, 0.0, 0.0]])
     v_obj = np.array([[0.0, rel_speed, 0.0]])
     zero = np.zeros((1, 3))
-    got = gate_open(p_obj, zero, v_obj, zero, np.array([alpha]), delta_p_m=0.3, delta_v_mps=0.25)
+    distance = np.linalg.norm(p_obj, axis=1)
+    got = gate_open(distance, v_obj, zero, np.array([alpha]), delta_p_m=0.3, delta_v_mps=0.25)
     assert bool(got[0]) is expected
     assert math.isclose(CFG.delta_p_m, 0.3) and math.isclose(CFG.delta_v_mps, 0.25)
 
@@ -130,9 +131,11 @@ def test_nearest_box_point_and_the_gate_from_it_over_the_boxs_top():
     # the top allowed, all but the hand 4 cm over it; from the centre, only those within 6 cm.
     zero, alpha = np.zeros((n, 3)), np.full(n, 0.2)
     point = nearest_box_point(p, centre, rot, half, 0.1 * alpha)
-    opened = gate_open(point, p, zero, zero, alpha, delta_p_m=0.3, delta_v_mps=0.25)
+    dist = np.linalg.norm(point - p, axis=1)
+    opened = gate_open(dist, zero, zero, alpha, delta_p_m=0.3, delta_v_mps=0.25)
     assert opened.tolist() == [True, True, True, True, False]
-    from_centre = gate_open(centre, p, zero, zero, alpha, delta_p_m=0.3, delta_v_mps=0.25)
+    dist = np.linalg.norm(centre - p, axis=1)
+    from_centre = gate_open(dist, zero, zero, alpha, delta_p_m=0.3, delta_v_mps=0.25)
     assert from_centre.tolist() == [False, False, True, True, False]
 
 

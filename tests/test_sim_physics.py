@@ -144,6 +144,37 @@ def test_the_gate_from_the_boxs_nearest_point_admits_a_hand_over_its_top_only_so
         assert (moved > 0.02) if pushes else (moved < 1e-3), (over_top_m, moved)
 
 
+def test_the_hand_gate_measures_from_the_hands_lowest_surface_not_the_tcp():
+    # The start's hand points down 9 cm over the box's top, over its footprint: the hand's
+    # distance is its collision boxes' lowest corner over the top (the fingers' tips, 0.9 cm
+    # below the TCP). At alpha 0.285 (8.55 cm) the hand's gate lets the force push the box;
+    # the TCP's, from the box's nearest point, does not. The velocity term is left out.
+    def env_with(gate_from_hand: bool) -> BoxEnv:
+        return make_env(
+            stage=2,
+            delta_r=0.0,
+            alpha=0.285,
+            gate_over_top_m=1.0,
+            gate_from_hand=gate_from_hand,
+            delta_v_mps=100.0,
+            force_scales_with_alpha=False,
+        )
+
+    env = env_with(True)
+    m, geom_xpos, geom_xmat = env.model, env.batch.bind("geom_xpos"), env.batch.bind("geom_xmat")
+    lowest = np.inf
+    for body in scene.HAND_BODIES:
+        for g in np.flatnonzero(m.geom_bodyid == m.body(body).id):
+            rot = geom_xmat[0, g].reshape(3, 3)
+            lowest = min(lowest, geom_xpos[0, g, 2] - np.abs(rot[2]) @ m.geom_size[g])
+    box_top = env.object_pos()[0, 2] + env.half_size[0, 2]
+    assert env.tcp_pos()[0, 2] - box_top == pytest.approx(0.09, abs=0.002)
+    np.testing.assert_allclose(env.hand_object_distance(), [lowest - box_top], atol=1e-4)
+    assert 0.0855 - env.hand_object_distance()[0] > 0.003  # inside the gate by 3 mm or more
+    assert np.linalg.norm(_push(env, (0.8, 0.0), steps=5)[:2]) > 0.02  # 4.8 N > 2.94 N
+    assert np.linalg.norm(_push(env_with(False), (0.8, 0.0), steps=5)[:2]) < 1e-3
+
+
 def test_the_force_fades_below_force_fade_alpha_while_the_gate_stays_there_or_shrinks():
     # The start's TCP is 12 cm from the box's centre; delta_p 2.3 m admits it at alpha 0.06
     # (13.8 cm), not at 0.045 (10.4 cm); the velocity term is left out (100 m/s).
@@ -496,6 +527,46 @@ def test_at_the_floor_only_the_touch_gate_opens_on_a_hand_pushing_the_box():
         assert push.sum() >= 8 and np.median(moved) > 0.1 and touched.mean() > 0.1
         assert not gate[~touched].any()
         assert gate[touched].all() if on_touch else not gate[touched].any()
+
+
+def test_at_the_floor_a_hand_pushing_the_box_is_within_the_hand_gate_and_its_tcp_is_not():
+    """Alpha 0.06 (1.8 cm), the velocity term left out: while closed hands push the box 25 cm
+    from the push starts, the hand's gate is open in every step after one that ended touching
+    (the fingers' signed distance under 1 mm), the TCP's, from the box's nearest point, in
+    none (the TCP at least 1.99 cm from the face it pushes)."""
+    cfg = _blind_push_config()
+    privileges = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_without_force=False,
+        gate_over_top_m=0.12,
+        force_scales_with_alpha=False,
+        delta_v_mps=100.0,
+    )
+    for from_hand in (False, True):
+        env = BoxEnv(
+            cfg.replace(privileges=dataclasses.replace(privileges, gate_from_hand=from_hand)),
+            48,
+            seed=2,
+            nthread=1,
+            help_starts=True,
+        )
+        env.set_privileges(2, 0.0, 0.06, 0)
+        env.reset(np.arange(48))
+        push = env.start_place == START_PLACES.index("push")
+        gate, touched = [], []
+        step = env.step
+
+        def recording_step(action, step=step, env=env, push=push, gate=gate, touched=touched):
+            result = step(action)
+            gate.append(env.gate[push].copy())  # decided from the step before's state
+            touched.append(env.hand_object_contact()[0][push] > 0)
+            return result
+
+        env.step = recording_step
+        moved, *_ = _push_along_the_box(env, push, -1.0, 0.25, 60)
+        gate, touched = np.array(gate)[1:], np.array(touched)[:-1]
+        assert push.sum() >= 8 and np.median(moved) > 0.1 and touched.mean() > 0.1
+        assert gate[touched].all() if from_hand else not gate[touched].any()
 
 
 def _closed_push_from_push_starts(monkeypatch, hand_friction: float) -> tuple[float, float]:

@@ -37,6 +37,7 @@ HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 HAND_BOX_HALF_M = (0.0316, 0.1022, 0.04595)
 HAND_BOX_POS_M = (0.0, -0.0018, 0.02005)
 ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
+HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 # Friction of the hand's housing and the fingers' outer faces on whatever they touch, the
 # object and the (virtual) table (plastic and aluminium; the rubber pads keep 1.5). It takes
 # precedence over the other geom's (MuJoCo otherwise takes the larger, the object's 1.0): at
@@ -269,14 +270,23 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(cfg: SceneConfig, arm_object_distance: bool = False) -> mujoco.MjModel:
+def build_model(
+    cfg: SceneConfig,
+    arm_object_distance: bool = False,
+    hand_object_cutoff_m: float | None = None,
+) -> mujoco.MjModel:
     """The compiled scene. arm_object_distance adds one signed-distance sensor per arm link
     to the box (m, negative inside, at most ARM_DISTANCE_CUTOFF_M): the arm does not collide
-    with the box in simulation, so a recording must see whether it passed through it."""
+    with the box in simulation, so a recording must see whether it passed through it.
+    hand_object_cutoff_m adds one per HAND_BODIES body, reading at most that (m): the gate
+    that measures from the hand's surface (PrivilegeConfig.gate_from_hand)."""
     spec = build_spec(cfg)
     if arm_object_distance:
         for body in ARM_BODIES:
             _add_object_distance(spec, mujoco.mjtObj.mjOBJ_BODY, body, ARM_DISTANCE_CUTOFF_M)
+    if hand_object_cutoff_m is not None:
+        for body in HAND_BODIES:
+            _add_object_distance(spec, mujoco.mjtObj.mjOBJ_BODY, body, hand_object_cutoff_m)
     return spec.compile()
 
 

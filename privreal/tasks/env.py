@@ -13,7 +13,7 @@ import mujoco.batch
 import numpy as np
 
 from privreal.privileges import force_schedule, gate_open, nearest_box_point, virtual_force
-from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, TABLE_TOP_Z, build_model
+from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, HAND_BODIES, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
 from privreal.tasks.config import PrivilegeConfig, TaskConfig
 
@@ -101,7 +101,13 @@ class BoxEnv:
     ):
         self.cfg = cfg
         self.num_envs = num_envs
-        self.model = build_model(cfg.scene, arm_object_distance=record)
+        pc = cfg.privileges
+        self.model = build_model(
+            cfg.scene,
+            arm_object_distance=record,
+            # The sensors read at most the widest gate, so a far hand reads beyond any gate.
+            hand_object_cutoff_m=pc.delta_p_m * pc.alpha_start if pc.gate_from_hand else None,
+        )
         self.batch = mujoco.batch.Batch(self.model, num_envs, nthread, persistent=True)
         self.rng = np.random.default_rng(seed)
         self.record = record
@@ -137,6 +143,11 @@ class BoxEnv:
         self._sensor_adr = {m.sensor(i).name: m.sensor_adr[i] for i in range(m.nsensor)}
         self._arm_distance_adr = (
             [self._sensor_adr[f"{b}_object_distance"] for b in ARM_BODIES] if record else []
+        )
+        self._hand_distance_adr = (
+            [self._sensor_adr[f"{b}_object_distance"] for b in HAND_BODIES]
+            if pc.gate_from_hand
+            else []
         )
         self._arm_range = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]]
         self._key_qpos = m.key_qpos[0].copy()
@@ -506,6 +517,14 @@ class BoxEnv:
         """(N,) bool: the box's lowest corner within RESTING_GAP_M of the table top."""
         return self.lowest_corner_z() < TABLE_TOP_Z + RESTING_GAP_M
 
+    def hand_object_distance(self) -> np.ndarray:
+        """(N,) m: the smallest signed distance of the hand's and fingers' collision geoms to
+        the object (negative: inside it), capped at the gate's widest distance. Only with
+        PrivilegeConfig.gate_from_hand, whose sensors these are."""
+        if not self._hand_distance_adr:
+            raise RuntimeError("hand_object_distance needs PrivilegeConfig.gate_from_hand")
+        return self._sensor[:, self._hand_distance_adr].min(axis=1)
+
     def pad_object_distance(self) -> np.ndarray:
         """(N, 2) signed distance of the left and right pad to the object, m (negative:
         inside it; capped at 1 cm)."""
@@ -621,9 +640,12 @@ class BoxEnv:
         else:
             over_top = pc.gate_over_top_m * gate_alpha
             p_gate = nearest_box_point(p_tcp, p_obj, self._object_rot(), self.half_size, over_top)
-        self.gate = gate_open(p_gate, p_tcp, v_obj, v_tcp, gate_alpha, pc.delta_p_m, pc.delta_v_mps)
-        if pc.gate_on_touch:  # the last substep's contacts; p_gate is infinite over the top
-            self.gate |= (self.hand_object_contact()[0] > 0) & np.isfinite(p_gate[:, 0])
+        distance = np.linalg.norm(p_gate - p_tcp, axis=1)  # infinite over the top
+        if pc.gate_from_hand:
+            distance = np.where(np.isfinite(distance), self.hand_object_distance(), np.inf)
+        self.gate = gate_open(distance, v_obj, v_tcp, gate_alpha, pc.delta_p_m, pc.delta_v_mps)
+        if pc.gate_on_touch:  # the last substep's contacts
+            self.gate |= (self.hand_object_contact()[0] > 0) & np.isfinite(distance)
         self.gate &= self._force_active()
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
