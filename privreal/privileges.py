@@ -59,15 +59,12 @@ def force_schedule(
     Returns (gate_alpha (N,), force_n (N,) N). Without `fade_alpha` the gate uses alpha and the
     force is force_max_n, times alpha if `scales_with_alpha`. With it (PrivilegeConfig.
     force_fade_alpha), the gate uses max(alpha, fade_alpha), or alpha if `fade_shrinks_gate`,
-    and the force is force_max_n x min(1, alpha / fade_alpha).
+    and the force is force_max_n x min(1, alpha / fade_alpha). PrivilegeConfig refuses the
+    combinations this ignores (scales_with_alpha or fade_shrinks_gate with fade_alpha None).
     """
     alpha = np.asarray(alpha, dtype=float)
     if fade_alpha is None:
-        if fade_shrinks_gate:
-            raise ValueError("fade_shrinks_gate needs force_fade_alpha")
         return alpha, force_max_n * (alpha if scales_with_alpha else np.ones_like(alpha))
-    if scales_with_alpha:
-        raise ValueError("force_fade_alpha needs force_scales_with_alpha off")
     gate_alpha = alpha if fade_shrinks_gate else np.maximum(alpha, fade_alpha)
     return gate_alpha, force_max_n * np.minimum(1.0, alpha / fade_alpha)
 

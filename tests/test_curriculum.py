@@ -169,7 +169,11 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     gate, force = force_schedule(alpha, 6.0, False, 0.06, fade_shrinks_gate=True)
     np.testing.assert_allclose(gate, alpha)
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
-    with pytest.raises(ValueError, match="force_scales_with_alpha off"):
-        force_schedule(alpha, 6.0, scales_with_alpha=True, fade_alpha=0.06)
-    with pytest.raises(ValueError, match="needs force_fade_alpha"):
-        force_schedule(alpha, 6.0, False, None, fade_shrinks_gate=True)
+
+
+def test_privilege_config_refuses_the_fade_options_force_schedule_would_ignore():
+    with pytest.raises(BadInput, match="force_scales_with_alpha off"):
+        PrivilegeConfig(force_fade_alpha=0.06)  # the force scales with alpha by default
+    with pytest.raises(BadInput, match="needs force_fade_alpha"):
+        PrivilegeConfig(fade_shrinks_gate=True)
+    PrivilegeConfig(force_fade_alpha=0.06, force_scales_with_alpha=False, fade_shrinks_gate=True)

@@ -255,6 +255,14 @@ class PrivilegeConfig:
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 
+    def __post_init__(self):
+        if self.force_fade_alpha is not None and self.force_scales_with_alpha:
+            raise BadInput(
+                "force_fade_alpha needs force_scales_with_alpha off: set it false, or drop the fade"
+            )
+        if self.fade_shrinks_gate and self.force_fade_alpha is None:
+            raise BadInput("fade_shrinks_gate needs force_fade_alpha: set one, or turn it off")
+
 
 @dataclasses.dataclass(frozen=True)
 class RandomizationConfig:
