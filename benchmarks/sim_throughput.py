@@ -2,11 +2,14 @@
 
 Prints one JSON object: env_steps_per_s (physics + privileges + obs + reward, 256 envs,
 2 threads), sim_s_per_s, raw_env_steps_per_s (Batch.step with the same substeps, same run),
-ratio, and how one PPO iteration splits between collection and update.
+ratio, gate_from_hand_ratio (the env with PrivilegeConfig.gate_from_hand's distance sensors
+against the default env, same actions, same run), and how one PPO iteration splits between
+collection and update.
 """
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import sys
 import time
@@ -34,8 +37,16 @@ def main() -> None:
     actions = rng.uniform(-1, 1, size=(args.steps, args.num_envs, 9))
     qpos, qvel = env.batch.bind("qpos"), env.batch.bind("qvel")
     ctrl, xfrc = env.batch.bind("ctrl"), env.batch.bind("xfrc_applied")
-    full, raw = [], []
-    for _ in range(args.repeats):  # interleaved, best of N: both see the same machine load
+    hand_cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, gate_from_hand=True))
+    hand_env = BoxEnv(hand_cfg, args.num_envs, seed=0, nthread=2)
+    hand_env.set_privileges(2, 0.0, 0.85, 0)
+    full, raw, hand = [], [], []
+    for _ in range(args.repeats):  # interleaved, best of N: all see the same machine load
+        hand_env.reset(np.arange(args.num_envs))
+        t = time.perf_counter()
+        for a in actions:
+            hand_env.step(a)
+        hand.append(args.steps * args.num_envs / (time.perf_counter() - t))
         env.reset(np.arange(args.num_envs))
         start = qpos.copy(), qvel.copy()
         controls = []
@@ -85,6 +96,7 @@ def main() -> None:
                 "sim_s_per_s": round(env_sps * cfg.control_dt, 1),
                 "raw_env_steps_per_s": round(raw_sps, 1),
                 "ratio": round(env_sps / raw_sps, 3),
+                "gate_from_hand_ratio": round(max(hand) / env_sps, 3),
                 "ppo_iteration": {
                     "collect_s": round(t1 - t0, 3),
                     "update_s": round(t2 - t1, 3),
