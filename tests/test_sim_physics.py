@@ -489,83 +489,60 @@ def test_push_starts_point_down_behind_the_box_and_the_hand_pushes_it_over_the_r
     assert np.all(pushed > 0.5), pushed
 
 
-def test_at_the_floor_only_the_touch_gate_opens_on_a_hand_pushing_the_box():
-    """Stage 2 at alpha 0.06 with the gate from the box's nearest point: closed hands pushing
-    the box 25 cm from the push starts never open the distance-and-velocity gate (1.8 cm,
-    1.5 cm/s); with `gate_on_touch` it is open in every step after one that ended touching,
-    and in no other."""
+def _gate_while_pushing_at_the_floor(**privileges) -> tuple[np.ndarray, np.ndarray]:
+    """Stage 2 at alpha 0.06 (1.8 cm, 1.5 cm/s), the gate from the box's nearest point (with
+    `privileges` on top): closed hands from 15 push starts push the box 25 cm along its +y.
+    Returns, per control step and push start, whether the gate was open (T, P) and whether
+    the step before ended with the hand touching the box (T, P), the gate's own input."""
     cfg = _blind_push_config()
-    privileges = dataclasses.replace(
-        cfg.privileges,
-        pregrasp_without_force=False,
-        gate_over_top_m=0.12,
-        force_scales_with_alpha=False,
-    )
-    for on_touch in (False, True):
-        env = BoxEnv(
-            cfg.replace(privileges=dataclasses.replace(privileges, gate_on_touch=on_touch)),
-            48,
-            seed=2,
-            nthread=1,
-            help_starts=True,
+    cfg = cfg.replace(
+        privileges=dataclasses.replace(
+            cfg.privileges,
+            pregrasp_without_force=False,
+            gate_over_top_m=0.12,
+            force_scales_with_alpha=False,
+            **privileges,
         )
-        env.set_privileges(2, 0.0, 0.06, 0)
-        env.reset(np.arange(48))
-        push = env.start_place == START_PLACES.index("push")
-        gate, touched = [], []
-        step = env.step
+    )
+    env = BoxEnv(cfg, 48, seed=2, nthread=1, help_starts=True)
+    env.set_privileges(2, 0.0, 0.06, 0)
+    env.reset(np.arange(48))
+    push = env.start_place == START_PLACES.index("push")
+    gate, touched = [], []
+    step = env.step
 
-        def recording_step(action, step=step, env=env, push=push, gate=gate, touched=touched):
-            result = step(action)
-            gate.append(env.gate[push].copy())  # decided from the step before's contacts
-            touched.append(env.hand_object_contact()[0][push] > 0)
-            return result
+    def recording_step(action):
+        result = step(action)
+        gate.append(env.gate[push].copy())  # decided from the step before's state
+        touched.append(env.hand_object_contact()[0][push] > 0)
+        return result
 
-        env.step = recording_step
-        moved, *_ = _push_along_the_box(env, push, -1.0, 0.25, 60)
-        gate, touched = np.array(gate)[1:], np.array(touched)[:-1]
-        assert push.sum() >= 8 and np.median(moved) > 0.1 and touched.mean() > 0.1
+    env.step = recording_step
+    moved, *_ = _push_along_the_box(env, push, -1.0, 0.25, 60)
+    gate, touched = np.array(gate)[1:], np.array(touched)[:-1]
+    assert push.sum() >= 8 and np.median(moved) > 0.1 and touched.mean() > 0.1
+    return gate, touched
+
+
+def test_at_the_floor_only_the_touch_gate_opens_on_a_hand_pushing_the_box():
+    """With the gate from the box's nearest point, hands pushing the box at the floor never
+    open the distance-and-velocity gate; with `gate_on_touch` it is open in every step after
+    one that ended touching, and in no other."""
+    for on_touch in (False, True):
+        gate, touched = _gate_while_pushing_at_the_floor(gate_on_touch=on_touch)
         assert not gate[~touched].any()
         assert gate[touched].all() if on_touch else not gate[touched].any()
 
 
 def test_at_the_floor_a_hand_pushing_the_box_is_within_the_hand_gate_and_its_tcp_is_not():
-    """Alpha 0.06 (1.8 cm), the velocity term left out: while closed hands push the box 25 cm
-    from the push starts, the hand's gate is open in every step after one that ended touching
-    (the fingers' signed distance under 1 mm), the TCP's, from the box's nearest point, in
-    none (the TCP at least 1.99 cm from the face it pushes)."""
-    cfg = _blind_push_config()
-    privileges = dataclasses.replace(
-        cfg.privileges,
-        pregrasp_without_force=False,
-        gate_over_top_m=0.12,
-        force_scales_with_alpha=False,
-        delta_v_mps=100.0,
-    )
+    """The velocity term left out: while hands push the box at the floor, the hand's gate is
+    open in every step after one that ended touching (the fingers' signed distance under 1
+    mm), the TCP's, from the box's nearest point, in none (the TCP at least 1.99 cm from the
+    face it pushes)."""
     for from_hand in (False, True):
-        env = BoxEnv(
-            cfg.replace(privileges=dataclasses.replace(privileges, gate_from_hand=from_hand)),
-            48,
-            seed=2,
-            nthread=1,
-            help_starts=True,
+        gate, touched = _gate_while_pushing_at_the_floor(
+            gate_from_hand=from_hand, delta_v_mps=100.0
         )
-        env.set_privileges(2, 0.0, 0.06, 0)
-        env.reset(np.arange(48))
-        push = env.start_place == START_PLACES.index("push")
-        gate, touched = [], []
-        step = env.step
-
-        def recording_step(action, step=step, env=env, push=push, gate=gate, touched=touched):
-            result = step(action)
-            gate.append(env.gate[push].copy())  # decided from the step before's state
-            touched.append(env.hand_object_contact()[0][push] > 0)
-            return result
-
-        env.step = recording_step
-        moved, *_ = _push_along_the_box(env, push, -1.0, 0.25, 60)
-        gate, touched = np.array(gate)[1:], np.array(touched)[:-1]
-        assert push.sum() >= 8 and np.median(moved) > 0.1 and touched.mean() > 0.1
         assert gate[touched].all() if from_hand else not gate[touched].any()
 
 
