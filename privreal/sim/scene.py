@@ -37,7 +37,6 @@ HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 HAND_BOX_HALF_M = (0.0316, 0.1022, 0.04595)
 HAND_BOX_POS_M = (0.0, -0.0018, 0.02005)
 ARM_BODIES = tuple(f"panda_link{i}" for i in range(8))
-HAND_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 # Friction of the hand's housing and the fingers' outer faces on whatever they touch, the
 # object and the (virtual) table (plastic and aluminium; the rubber pads keep 1.5). It takes
 # precedence over the other geom's (MuJoCo otherwise takes the larger, the object's 1.0): at
