@@ -162,8 +162,10 @@ class PrivilegeConfig:
     # On: the gate's distance is the hand's (housing and fingers, their collision boxes)
     # signed distance to the box, not the TCP's. A hand pushing the box has its TCP 2.5-3.1
     # cm from the face it pushes, beyond the floor's 1.8 cm, while its fingers touch it
-    # (docs/RESULTS.md, section 13); this gate admits the pushing hand at every alpha. With
-    # gate_over_top_m the TCP's height allowance over the box's top still applies.
+    # (docs/RESULTS.md, section 13); this distance admits the pushing hand at every alpha
+    # (the velocity term still shuts the gate on most pushing steps at the floor: 0.95 of
+    # them; gate_on_touch opens it on contact; section 15). With gate_over_top_m the TCP's
+    # height allowance over the box's top still applies.
     gate_from_hand: bool = False
     force_in_stage1: bool = False
     # On: the force pushes like a contact, its x-y component toward the TCP removed (none
