@@ -74,22 +74,36 @@ def virtual_force(
     on: np.ndarray,
     scale_n: np.ndarray,
     away: np.ndarray | None = None,
+    cone_deg: float = 90.0,
 ) -> np.ndarray:
     """World-frame force on the object's centre, (N, 3) N; zero where `on` is False.
 
     action_xy: (N, 2) in [-1, 1]; on: (N,) bool, the gate is open and the stage allows the
     force; scale_n: (N,) N. away: (N, 3) m, p_obj - p_tcp, or None. Given it, the force
-    pushes like a contact: its x-y component toward the TCP (along -away) is removed, except
-    where the TCP is within PUSH_ONLY_MIN_OFFSET_M of straight above the object's centre.
+    pushes like a contact through a cone of half-angle `cone_deg` (0-90 deg) around the x-y
+    hand-to-object direction: a force outside the cone is projected onto its nearer edge
+    (nothing where that projection is negative). At 90 deg that removes only the component
+    toward the TCP; at atan(mu) it is Coulomb's friction cone. A TCP within
+    PUSH_ONLY_MIN_OFFSET_M of straight above the object's centre may push any way.
     """
     force = np.zeros((len(action_xy), 3))
     force[on, :2] = action_xy[on] * scale_n[on, None]
-    if away is not None:
-        offset = away[:, :2]
-        dist = np.linalg.norm(offset, axis=1)
-        beside = dist > PUSH_ONLY_MIN_OFFSET_M
-        unit = np.zeros_like(offset)
-        unit[beside] = offset[beside] / dist[beside, None]
-        toward_tcp = np.minimum(np.sum(force[:, :2] * unit, axis=1), 0.0)
-        force[:, :2] -= toward_tcp[:, None] * unit
+    if away is None:
+        return force
+    offset = away[:, :2]
+    dist = np.linalg.norm(offset, axis=1)
+    beside = dist > PUSH_ONLY_MIN_OFFSET_M
+    unit = np.zeros_like(offset)
+    unit[beside] = offset[beside] / dist[beside, None]
+    f = force[:, :2]
+    along = np.sum(f * unit, axis=1)
+    across = unit[:, 0] * f[:, 1] - unit[:, 1] * f[:, 0]  # + counter-clockwise of `unit`
+    half_angle = np.radians(cone_deg)
+    outside = beside & (np.arctan2(np.abs(across), along) > half_angle + 1e-12)
+    side = np.where(across >= 0.0, 1.0, -1.0)[outside]
+    c, s = np.cos(half_angle), np.sin(half_angle) * side
+    u = unit[outside]
+    edge = np.stack([c * u[:, 0] - s * u[:, 1], s * u[:, 0] + c * u[:, 1]], axis=1)
+    on_edge = np.maximum(np.sum(f[outside] * edge, axis=1), 0.0)
+    force[outside, :2] = on_edge[:, None] * edge
     return force

@@ -145,30 +145,32 @@ def probe(
             force = env._xfrc[:, env._obj_body, :2]
             held_pull += held * np.sum(force * to_tcp, axis=1)
             obs = result.obs
+            # A finished episode's state is already its successor's (env.step resets it).
+            live = active & ~(result.terminated | result.truncated)
             success |= result.success & active
-            lifted |= (env.lowest_corner_z() > TABLE_TOP_Z + cfg.reward.lift_height_m) & active
-            closing |= (env.finger_target < 0.02) & active
+            lifted |= (env.lowest_corner_z() > TABLE_TOP_Z + cfg.reward.lift_height_m) & live
+            closing |= (env.finger_target < 0.02) & live
             gap = np.linalg.norm(env.object_pos() - env.tcp_pos(), axis=1)
-            closest = np.where(active, np.minimum(closest, gap), closest)
+            closest = np.where(live, np.minimum(closest, gap), closest)
             rot = env._site_xmat[:, env._obj_site].reshape(-1, 3, 3)
             local = np.einsum("nji,nj->ni", rot, env.tcp_pos() - env.object_pos())
             half = env.half_size
-            behind_low |= active & (
+            behind_low |= live & (
                 (local[:, 1] < -half[:, 1])
                 & (np.abs(local[:, 0]) < half[:, 0])
                 & (local[:, 2] < half[:, 2] + 0.02)
                 & env.box_resting()
                 & (rot[:, 2, 2] > 0.9)  # level
             )
-            moved |= active & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
-            riding += active & (
+            moved |= live & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
+            riding += live & (
                 np.any(env.pad_object_distance() <= 0.001, axis=1)
                 & (env.tcp_pos()[:, 2] - env.object_pos()[:, 2] >= 0.04)
                 & env.box_resting()
             )
             gate_steps += active & env.gate
             top_z = 2 * env.object_pos()[:, 2] - env.lowest_corner_z()  # the highest corner
-            gate_over_top += active & env.gate & (env.tcp_pos()[:, 2] > top_z)
+            gate_over_top += live & env.gate & (env.tcp_pos()[:, 2] > top_z)
             steps += active
             fell |= active & result.terminated & ~result.reflex
             reflex |= active & result.reflex

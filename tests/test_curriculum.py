@@ -140,19 +140,28 @@ def test_nearest_box_point_and_the_gate_from_it_over_the_boxs_top():
 
 
 @pytest.mark.parametrize(
-    ("away", "action", "expected"),
+    ("away", "action", "cone_deg", "expected"),
     [
-        ((0.0, 0.1, 0.0), (0.0, 1.0), (0.0, 3.0)),  # hand at -y: +y pushes away, kept
-        ((0.0, 0.1, 0.0), (0.0, -1.0), (0.0, 0.0)),  # toward the hand: removed
-        ((0.0, 0.1, 0.0), (1.0, -1.0), (3.0, 0.0)),  # the sideways part stays
-        ((0.06, 0.08, 0.0), (0.0, -1.0), (1.44, -1.08)),  # (0, -3) + 2.4 N x (0.6, 0.8)
-        ((0.005, 0.0, 0.1), (0.0, -1.0), (0.0, -3.0)),  # hand on top: any way
+        ((0.0, 0.1, 0.0), (0.0, 1.0), 90.0, (0.0, 3.0)),  # hand at -y: +y pushes away, kept
+        ((0.0, 0.1, 0.0), (0.0, -1.0), 90.0, (0.0, 0.0)),  # toward the hand: removed
+        ((0.0, 0.1, 0.0), (1.0, -1.0), 90.0, (3.0, 0.0)),  # the sideways part stays
+        ((0.06, 0.08, 0.0), (0.0, -1.0), 90.0, (1.44, -1.08)),  # (0, -3) + 2.4 N x (0.6, 0.8)
+        ((0.005, 0.0, 0.1), (0.0, -1.0), 90.0, (0.0, -3.0)),  # hand on top: any way
+        # 30 deg: (3, 3) is 45 deg off +y, onto the edge (sin 30, cos 30): 3 x 1.366 N along it
+        ((0.0, 0.1, 0.0), (1.0, 1.0), 30.0, (2.049038, 3.549038)),
+        ((0.0, 0.1, 0.0), (-1.0, 1.0), 30.0, (-2.049038, 3.549038)),
+        ((0.0, 0.1, 0.0), (0.5, 1.0), 30.0, (1.5, 3.0)),  # 26.6 deg: inside, kept
+        ((0.0, 0.1, 0.0), (1.0, 0.0), 30.0, (0.75, 1.299038)),  # across: 3 x sin 30 on the edge
+        # The hand at the box's +x end: +y is 90 deg off, 3 x sin 30 N along the edge
+        ((-0.1, 0.0, 0.0), (0.0, 1.0), 30.0, (-1.299038, 0.75)),
+        ((0.0, 0.1, 0.0), (1.0, -1.0), 30.0, (0.0, 0.0)),  # 135 deg off: nothing on the edge
     ],
 )
-def test_virtual_force_push_only(away, action, expected):
-    force = virtual_force(np.array([action]), np.array([True]), np.array([3.0]), np.array([away]))
-    np.testing.assert_allclose(force[0], [*expected, 0.0], atol=1e-12)
-    off = virtual_force(np.array([action]), np.array([False]), np.array([3.0]), np.array([away]))
+def test_virtual_force_through_a_cone(away, action, cone_deg, expected):
+    action, away = np.array([action]), np.array([away])
+    force = virtual_force(action, np.array([True]), np.array([3.0]), away, cone_deg)
+    np.testing.assert_allclose(force[0], [*expected, 0.0], atol=1e-6)
+    off = virtual_force(action, np.array([False]), np.array([3.0]), away, cone_deg)
     np.testing.assert_array_equal(off, 0.0)
 
 
@@ -171,9 +180,12 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
 
 
-def test_privilege_config_refuses_the_fade_options_force_schedule_would_ignore():
+def test_privilege_config_refuses_fade_options_force_schedule_would_ignore_and_wide_cones():
     with pytest.raises(BadInput, match="force_scales_with_alpha off"):
         PrivilegeConfig(force_fade_alpha=0.06)  # the force scales with alpha by default
     with pytest.raises(BadInput, match="needs force_fade_alpha"):
         PrivilegeConfig(fade_shrinks_gate=True)
     PrivilegeConfig(force_fade_alpha=0.06, force_scales_with_alpha=False, fade_shrinks_gate=True)
+    for cone in (0.0, 120.0):
+        with pytest.raises(BadInput, match="outside"):
+            PrivilegeConfig(force_cone_deg=cone)

@@ -126,6 +126,35 @@ def test_virtual_force_moves_object_in_x_only_when_gate_open():
     assert abs(moved[2]) < 3e-3
 
 
+@pytest.mark.parametrize(
+    ("cone_deg", "box_from_tcp_m", "slides"),
+    [
+        (None, (-0.10, 0.0), True),  # the hand beyond the box's +x end: pushed toward +y
+        (26.6, (-0.10, 0.0), False),  # through the hand's friction cone: 2.3 N, under 2.9 N
+        (26.6, (0.0, 0.12), True),  # the hand behind its -y face: all 5.1 N along +y
+    ],
+)
+def test_a_force_through_a_cone_cannot_push_the_box_across_the_hand(
+    cone_deg, box_from_tcp_m, slides
+):
+    """Stage 2, alpha 0.85 (gate radius 25.5 cm from the centre), the hand held still 18 cm
+    above the table, the box placed beside its x-y point, the force commanded at full
+    (5.1 N) along +y for 0.4 s. At the cone's edge, 26.6 deg (atan 0.5, the hand's
+    friction) off the hand-to-box line, a hand at the box's end gets 5.1 x sin 26.6 = 2.3 N,
+    under the nominal box's sliding friction (0.3 kg x 9.81 x 1.0 = 2.9 N)."""
+    env = make_env(stage=2, delta_r=0.0, alpha=0.85, force_cone_deg=cone_deg)
+    tcp = env.tcp_pos()[0]
+    pose = np.array([[tcp[0] + box_from_tcp_m[0], tcp[1] + box_from_tcp_m[1], 0.0]])
+    env.place(np.array([0]), env.arm_q().copy(), pose)
+    moved = _push(env, (0.0, 1.0), steps=1)
+    assert env.gate[0], "the gate is open: only the cone differs"
+    moved += _push(env, (0.0, 1.0), steps=9)
+    if slides:
+        assert moved[1] > 0.01, moved
+    else:
+        assert np.linalg.norm(moved[:2]) < 1e-3, moved
+
+
 def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():
     # alpha = 0.06 admits 1.8 cm; the hand starts about 18 cm from the box centre.
     for stage, alpha in ((2, 0.06), (3, 0.85), (1, 0.85)):
@@ -677,19 +706,19 @@ def _hand_box_gap(env: BoxEnv) -> np.ndarray:
     return np.linalg.norm((env.object_pos() - env.tcp_pos())[:, :2], axis=1)
 
 
-@pytest.mark.parametrize("push_only", [True, False])
-def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(push_only):
+@pytest.mark.parametrize("cone_deg", [90.0, None])
+def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(cone_deg):
     """Stage 2, alpha 0.85 (gate radius 25.5 cm), the hand held pointing down behind the
     box's -y face (push starts; boxes yawed up to 30 deg). The force commanded at full along
-    +y moves the box away from the hand. Along -y, without `force_push_only` it moves the
-    box toward the hand; with it, only the part across the hand-box line is left, which
-    swings the box around the hand but never brings it nearer."""
+    +y moves the box away from the hand. Along -y, without `force_cone_deg` it moves the
+    box toward the hand; with a 90 deg cone, only the part across the hand-box line is left,
+    which swings the box around the hand but never brings it nearer."""
 
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
         cfg.privileges,
         pregrasp_start_fraction=1.0,
-        force_push_only=push_only,
+        force_cone_deg=cone_deg,
         pregrasp_without_force=False,  # the force on push starts, as on ordinary ones
     )
     n = 48
@@ -713,7 +742,7 @@ def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(pus
         nearest[direction] = gap0 - gap
         toward_hand[direction] = np.sum((env.object_pos()[push, :2] - box0) * line, axis=1)
     assert np.mean(toward_hand[1.0] < -0.01) > 0.5, toward_hand[1.0]
-    if push_only:
+    if cone_deg:
         assert np.max(nearest[-1.0]) < 2e-3, nearest[-1.0]
     else:
         assert np.mean(toward_hand[-1.0] > 0.01) > 0.5, toward_hand[-1.0]
@@ -753,7 +782,7 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     """Stage 2: some open starts wait at the edge grasp pose with the box set back along -y;
     the force alone (hand still, +y at full scale) slides it into the fingers, up to the
     palm. Stage 3 (no force), and stage 2 with a force that only pushes away
-    from the hand (`force_push_only`), never start that way."""
+    from the hand (`force_cone_deg`), never start that way."""
 
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(  # no demo starts without randomization (_helped_env)
@@ -766,12 +795,12 @@ def test_setback_starts_only_in_stage_2_and_the_virtual_force_pushes_the_box_int
     )
     n = 48
     edge_y = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
-    push_only = cfg.replace(privileges=dataclasses.replace(cfg.privileges, force_push_only=True))
-    env = BoxEnv(push_only, n, seed=5, nthread=1, help_starts=True)
+    cone = cfg.replace(privileges=dataclasses.replace(cfg.privileges, force_cone_deg=90.0))
+    env = BoxEnv(cone, n, seed=5, nthread=1, help_starts=True)
     env.set_privileges(2, 0.0, 0.85, 0)
     env.reset(np.arange(n))
     at_edge = env.object_pos()[:, 1] > edge_y - 0.1
-    assert np.all(at_edge | _is_push_start(env)), "stage 2, push-only force: no box set back"
+    assert np.all(at_edge | _is_push_start(env)), "stage 2, a force through a cone: no box set back"
     env = BoxEnv(cfg, n, seed=5, nthread=1, help_starts=True)
     env.set_privileges(3, 0.0, 0.06, 0)
     env.reset(np.arange(n))

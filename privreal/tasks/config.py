@@ -168,12 +168,14 @@ class PrivilegeConfig:
     # height allowance over the box's top still applies.
     gate_from_hand: bool = False
     force_in_stage1: bool = False
-    # On: the force pushes like a contact, its x-y component toward the TCP removed (none
-    # with the TCP within 1 cm of straight above the centre), so a hand waiting at the grasp
-    # side cannot have the box drawn in; it rules out the "setback" starts. Off by default: in
-    # 12.6M steps with it on, stage 2 never succeeded from an ordinary start, the box having
-    # nothing to stop it at the edge (docs/RESULTS.md).
-    force_push_only: bool = False
+    # Set: the force pushes like a contact, only through a cone of this half-angle (deg,
+    # 0-90] around the x-y direction from the TCP to the box's centre (`virtual_force`), so
+    # that it can only add to a push the hand could make from where it is; it rules out the
+    # "setback" starts. 90 removes only the part toward the TCP: in 12.6M steps with that
+    # (session 7's `force_push_only`), stage 2 never succeeded from an ordinary start, the
+    # box having nothing to stop it at the edge. None (default): any direction, which lets a
+    # hand waiting at the box's end have it pushed toward the edge (docs/RESULTS.md, section 16).
+    force_cone_deg: float | None = None
     # On: the force acts only on a box resting on the table (lowest corner under 1 cm above
     # the top) and not held (both finger pads within 3 mm): a pushing aid, never a hold.
     # Without it the stage-2 policy let the force press the box into its closed fingers (in
@@ -208,7 +210,7 @@ class PrivilegeConfig:
     pregrasp_approach_back_m: tuple[float, float] = (-0.1, 0.1)
     pregrasp_approach_up_m: tuple[float, float] = (0.0, 0.18)  # the start TCP's height
     pregrasp_approach_side_m: float = 0.08  # the ordinary start's box x range
-    # Stage 2 only, and only with `force_push_only` off: place "setback", the hand open at the
+    # Stage 2 only, and only without `force_cone_deg`: place "setback", the hand open at the
     # edge place's grasp pose and the box set back along -y by U(setback) m (0.32: to the far
     # side of an ordinary start), for the virtual force to push into the hand. Without it,
     # stage 2 learned to push the box to the edge but kept the hand on top of it, pressing it
@@ -264,6 +266,11 @@ class PrivilegeConfig:
             )
         if self.fade_shrinks_gate and self.force_fade_alpha is None:
             raise BadInput("fade_shrinks_gate needs force_fade_alpha: set one, or turn it off")
+        if self.force_cone_deg is not None and not 0.0 < self.force_cone_deg <= 90.0:
+            raise BadInput(
+                f"force_cone_deg {self.force_cone_deg} is outside (0, 90] deg: "
+                "give a cone half-angle, or None for any direction"
+            )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -277,7 +277,7 @@ class BoxEnv:
         with the fingers touching the box and commanded closed, the others open at one of
         the box pose's open-hand poses. Place "push" (stages 2 and 3: the hand must push)
         starts open. Place "setback" (stage 2 only, and only if the force may draw the box
-        toward the hand: not `force_push_only`): the edge place's grasp pose, open, with the
+        toward the hand: no `force_cone_deg`): the edge place's grasp pose, open, with the
         box set back along -y by U(`pregrasp_setback_m`). Place "demo" (stages 2 and 3,
         push-grasp): a state along a scripted push-turn-grasp rollout (`_start_demo`). With
         `pregrasp_without_force`, the places but "setback" get stage 3's rules in stage 2."""
@@ -288,7 +288,7 @@ class BoxEnv:
             if (p != "through" or delta_r >= pc.pregrasp_through_min_delta_r_m)
             and (p != "push" or stage >= 2)
         ]
-        if stage == 2 and "edge" in places and not pc.force_push_only:
+        if stage == 2 and "edge" in places and pc.force_cone_deg is None:
             places.append("setback")
         if stage >= 2 and self._demos is not None:
             places.append("demo")
@@ -649,8 +649,11 @@ class BoxEnv:
         self.gate &= self._force_active()
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
-        away = p_obj - p_tcp if pc.force_push_only else None
-        self._xfrc[:, self._obj_body, :3] = virtual_force(action[:, 7:9], self.gate, force_n, away)
+        cone = pc.force_cone_deg
+        away = None if cone is None else p_obj - p_tcp
+        self._xfrc[:, self._obj_body, :3] = virtual_force(
+            action[:, 7:9], self.gate, force_n, away, 90.0 if cone is None else cone
+        )
         self.tcp_prev = p_tcp
 
         if self.record:
