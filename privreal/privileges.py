@@ -5,8 +5,6 @@ All arrays are batched over environments: positions (N, 3) m, velocities (N, 3) 
 
 import numpy as np
 
-PUSH_ONLY_MIN_OFFSET_M = 0.01  # a TCP this close to above the centre may drag any way
-
 
 def gate_open(
     distance_m: np.ndarray,
@@ -69,41 +67,54 @@ def force_schedule(
     return gate_alpha, force_max_n * np.minimum(1.0, alpha / fade_alpha)
 
 
+def footprint_normal(
+    p: np.ndarray, centre: np.ndarray, rot: np.ndarray, half: np.ndarray
+) -> np.ndarray:
+    """The x-y direction a contact at `p` would push the box along: unit, from p to the
+    nearest point of the box's footprint (its x-y extent in its own frame), world frame; zero
+    where p is over the footprint. (N, 2).
+
+    p, centre: (N, 3) m, world; rot: (N, 3, 3) box to world; half: (N, 3) m, half extents.
+    """
+    local = np.einsum("nji,nj->ni", rot, p - centre)  # R^T (p - centre)
+    inward = np.zeros_like(local)
+    inward[:, :2] = np.clip(local[:, :2], -half[:, :2], half[:, :2]) - local[:, :2]
+    world = np.einsum("nij,nj->ni", rot, inward)[:, :2]
+    norm = np.linalg.norm(world, axis=1, keepdims=True)
+    return np.divide(world, norm, out=np.zeros_like(world), where=norm > 1e-9)
+
+
 def virtual_force(
     action_xy: np.ndarray,
     on: np.ndarray,
     scale_n: np.ndarray,
-    away: np.ndarray | None = None,
+    push_dir: np.ndarray | None = None,
     cone_deg: float = 90.0,
 ) -> np.ndarray:
     """World-frame force on the object's centre, (N, 3) N; zero where `on` is False.
 
     action_xy: (N, 2) in [-1, 1]; on: (N,) bool, the gate is open and the stage allows the
-    force; scale_n: (N,) N. away: (N, 3) m, p_obj - p_tcp, or None. Given it, the force
-    pushes like a contact through a cone of half-angle `cone_deg` (0-90 deg) around the x-y
-    hand-to-object direction: a force outside the cone is projected onto its nearer edge
-    (nothing where that projection is negative). At 90 deg that removes only the component
-    toward the TCP; at atan(mu) it is Coulomb's friction cone. A TCP within
-    PUSH_ONLY_MIN_OFFSET_M of straight above the object's centre may push any way.
+    force; scale_n: (N,) N. push_dir: (N, 2) unit x-y directions (`footprint_normal`), or
+    None: any direction. Given it, the force pushes like a contact through a cone of
+    half-angle `cone_deg` (0-90 deg) around push_dir: a force outside the cone is projected
+    onto its nearer edge (nothing where that projection is negative), and a zero push_dir
+    gets no force. At 90 deg that removes only the component against push_dir; at atan(mu)
+    it is Coulomb's friction cone.
     """
     force = np.zeros((len(action_xy), 3))
     force[on, :2] = action_xy[on] * scale_n[on, None]
-    if away is None:
+    if push_dir is None:
         return force
-    offset = away[:, :2]
-    dist = np.linalg.norm(offset, axis=1)
-    beside = dist > PUSH_ONLY_MIN_OFFSET_M
-    unit = np.zeros_like(offset)
-    unit[beside] = offset[beside] / dist[beside, None]
     f = force[:, :2]
-    along = np.sum(f * unit, axis=1)
-    across = unit[:, 0] * f[:, 1] - unit[:, 1] * f[:, 0]  # + counter-clockwise of `unit`
+    along = np.sum(f * push_dir, axis=1)
+    across = push_dir[:, 0] * f[:, 1] - push_dir[:, 1] * f[:, 0]  # + counter-clockwise
     half_angle = np.radians(cone_deg)
-    outside = beside & (np.arctan2(np.abs(across), along) > half_angle + 1e-12)
+    outside = np.arctan2(np.abs(across), along) > half_angle + 1e-12
     side = np.where(across >= 0.0, 1.0, -1.0)[outside]
     c, s = np.cos(half_angle), np.sin(half_angle) * side
-    u = unit[outside]
+    u = push_dir[outside]
     edge = np.stack([c * u[:, 0] - s * u[:, 1], s * u[:, 0] + c * u[:, 1]], axis=1)
     on_edge = np.maximum(np.sum(f[outside] * edge, axis=1), 0.0)
     force[outside, :2] = on_edge[:, None] * edge
+    force[np.linalg.norm(push_dir, axis=1) == 0.0, :2] = 0.0
     return force

@@ -7,7 +7,13 @@ import pytest
 
 from privreal.curriculum import Curriculum
 from privreal.errors import BadInput
-from privreal.privileges import force_schedule, gate_open, nearest_box_point, virtual_force
+from privreal.privileges import (
+    footprint_normal,
+    force_schedule,
+    gate_open,
+    nearest_box_point,
+    virtual_force,
+)
 from privreal.tasks.config import PrivilegeConfig
 
 CFG = PrivilegeConfig(success_window=10)
@@ -139,30 +145,45 @@ def test_nearest_box_point_and_the_gate_from_it_over_the_boxs_top():
     assert from_centre.tolist() == [False, False, True, True, False]
 
 
+def test_footprint_normal_points_from_the_hand_to_the_nearest_side_and_is_zero_over_the_box():
+    # A box yawed 90 deg (its x along world y), 15 x 10 cm, centre (0.5, 0).
+    n = 3
+    centre = np.tile([0.5, 0.0, 0.03], (n, 1))
+    rot = np.tile([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], (n, 1, 1))
+    half = np.tile([0.075, 0.05, 0.03], (n, 1))
+    p = np.array([[0.5, -0.2, 0.1], [0.6, 0.1, 0.1], [0.52, 0.01, 0.2]])
+    # Beyond the box's -x end (world -y): along +y. Off its corner (0.55, 0.075): toward it,
+    # (-0.05, -0.025) / 0.0559. Over the box: nothing.
+    expected = [[0.0, 1.0], [-0.894427, -0.447214], [0.0, 0.0]]
+    np.testing.assert_allclose(footprint_normal(p, centre, rot, half), expected, atol=1e-6)
+
+
 @pytest.mark.parametrize(
-    ("away", "action", "cone_deg", "expected"),
+    ("push_dir", "action", "cone_deg", "expected"),
     [
-        ((0.0, 0.1, 0.0), (0.0, 1.0), 90.0, (0.0, 3.0)),  # hand at -y: +y pushes away, kept
-        ((0.0, 0.1, 0.0), (0.0, -1.0), 90.0, (0.0, 0.0)),  # toward the hand: removed
-        ((0.0, 0.1, 0.0), (1.0, -1.0), 90.0, (3.0, 0.0)),  # the sideways part stays
-        ((0.06, 0.08, 0.0), (0.0, -1.0), 90.0, (1.44, -1.08)),  # (0, -3) + 2.4 N x (0.6, 0.8)
-        ((0.005, 0.0, 0.1), (0.0, -1.0), 90.0, (0.0, -3.0)),  # hand on top: any way
+        ((0.0, 1.0), (0.0, 1.0), 90.0, (0.0, 3.0)),  # hand at -y: +y pushes away, kept
+        ((0.0, 1.0), (0.0, -1.0), 90.0, (0.0, 0.0)),  # toward the hand: removed
+        ((0.0, 1.0), (1.0, -1.0), 90.0, (3.0, 0.0)),  # the sideways part stays
+        ((0.6, 0.8), (0.0, -1.0), 90.0, (1.44, -1.08)),  # (0, -3) + 2.4 N x (0.6, 0.8)
+        ((0.0, 0.0), (0.0, -1.0), 90.0, (0.0, 0.0)),  # hand over the box: nothing
         # 30 deg: (3, 3) is 45 deg off +y, onto the edge (sin 30, cos 30): 3 x 1.366 N along it
-        ((0.0, 0.1, 0.0), (1.0, 1.0), 30.0, (2.049038, 3.549038)),
-        ((0.0, 0.1, 0.0), (-1.0, 1.0), 30.0, (-2.049038, 3.549038)),
-        ((0.0, 0.1, 0.0), (0.5, 1.0), 30.0, (1.5, 3.0)),  # 26.6 deg: inside, kept
-        ((0.0, 0.1, 0.0), (1.0, 0.0), 30.0, (0.75, 1.299038)),  # across: 3 x sin 30 on the edge
-        # The hand at the box's +x end: +y is 90 deg off, 3 x sin 30 N along the edge
-        ((-0.1, 0.0, 0.0), (0.0, 1.0), 30.0, (-1.299038, 0.75)),
-        ((0.0, 0.1, 0.0), (1.0, -1.0), 30.0, (0.0, 0.0)),  # 135 deg off: nothing on the edge
+        ((0.0, 1.0), (1.0, 1.0), 30.0, (2.049038, 3.549038)),
+        ((0.0, 1.0), (-1.0, 1.0), 30.0, (-2.049038, 3.549038)),
+        ((0.0, 1.0), (0.5, 1.0), 30.0, (1.5, 3.0)),  # 26.6 deg: inside, kept
+        ((0.0, 1.0), (1.0, 0.0), 30.0, (0.75, 1.299038)),  # across: 3 x sin 30 on the edge
+        # The hand beyond the box's +x end: +y is 90 deg off, 3 x sin 30 N along the edge
+        ((-1.0, 0.0), (0.0, 1.0), 30.0, (-1.299038, 0.75)),
+        ((0.0, 1.0), (1.0, -1.0), 30.0, (0.0, 0.0)),  # 135 deg off: nothing on the edge
     ],
 )
-def test_virtual_force_through_a_cone(away, action, cone_deg, expected):
-    action, away = np.array([action]), np.array([away])
-    force = virtual_force(action, np.array([True]), np.array([3.0]), away, cone_deg)
+def test_virtual_force_through_a_cone(push_dir, action, cone_deg, expected):
+    action, push_dir = np.array([action]), np.array([push_dir])
+    force = virtual_force(action, np.array([True]), np.array([3.0]), push_dir, cone_deg)
     np.testing.assert_allclose(force[0], [*expected, 0.0], atol=1e-6)
-    off = virtual_force(action, np.array([False]), np.array([3.0]), away, cone_deg)
+    off = virtual_force(action, np.array([False]), np.array([3.0]), push_dir, cone_deg)
     np.testing.assert_array_equal(off, 0.0)
+    free = virtual_force(action, np.array([True]), np.array([3.0]))
+    np.testing.assert_allclose(free[0], [*(3.0 * action[0]), 0.0])
 
 
 def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():

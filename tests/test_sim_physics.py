@@ -132,6 +132,7 @@ def test_virtual_force_moves_object_in_x_only_when_gate_open():
         (None, (-0.10, 0.0), True),  # the hand beyond the box's +x end: pushed toward +y
         (26.6, (-0.10, 0.0), False),  # through the hand's friction cone: 2.3 N, under 2.9 N
         (26.6, (0.0, 0.12), True),  # the hand behind its -y face: all 5.1 N along +y
+        (26.6, (0.02, -0.02), False),  # the hand over the box: no side to push
     ],
 )
 def test_a_force_through_a_cone_cannot_push_the_box_across_the_hand(
@@ -140,8 +141,9 @@ def test_a_force_through_a_cone_cannot_push_the_box_across_the_hand(
     """Stage 2, alpha 0.85 (gate radius 25.5 cm from the centre), the hand held still 18 cm
     above the table, the box placed beside its x-y point, the force commanded at full
     (5.1 N) along +y for 0.4 s. At the cone's edge, 26.6 deg (atan 0.5, the hand's
-    friction) off the hand-to-box line, a hand at the box's end gets 5.1 x sin 26.6 = 2.3 N,
-    under the nominal box's sliding friction (0.3 kg x 9.81 x 1.0 = 2.9 N)."""
+    friction) off the normal of the box's side nearest the hand, a hand beyond the box's end
+    gets 5.1 x sin 26.6 = 2.3 N, under the nominal box's sliding friction (0.3 kg x 9.81 x
+    1.0 = 2.9 N); a hand over the box gets none."""
     env = make_env(stage=2, delta_r=0.0, alpha=0.85, force_cone_deg=cone_deg)
     tcp = env.tcp_pos()[0]
     pose = np.array([[tcp[0] + box_from_tcp_m[0], tcp[1] + box_from_tcp_m[1], 0.0]])

@@ -169,12 +169,12 @@ class PrivilegeConfig:
     gate_from_hand: bool = False
     force_in_stage1: bool = False
     # Set: the force pushes like a contact, only through a cone of this half-angle (deg,
-    # 0-90] around the x-y direction from the TCP to the box's centre (`virtual_force`), so
-    # that it can only add to a push the hand could make from where it is; it rules out the
-    # "setback" starts. 90 removes only the part toward the TCP: in 12.6M steps with that
-    # (session 7's `force_push_only`), stage 2 never succeeded from an ordinary start, the
-    # box having nothing to stop it at the edge. None (default): any direction, which lets a
-    # hand waiting at the box's end have it pushed toward the edge (docs/RESULTS.md, section 16).
+    # 0-90] around the normal of the box's side nearest the TCP in x-y (`footprint_normal`),
+    # none with the TCP over the box, so that it only adds to a push the hand could make from
+    # where it is; it rules out the "setback" starts. None (default): any direction, which
+    # lets a hand waiting beyond the box's end have it pushed toward the edge (docs/RESULTS.md,
+    # section 16). Session 7's `force_push_only` (12.6M steps, stage 2 never succeeded from an
+    # ordinary start) was a 90 deg cone about the TCP-to-centre line, exempt over the centre.
     force_cone_deg: float | None = None
     # On: the force acts only on a box resting on the table (lowest corner under 1 cm above
     # the top) and not held (both finger pads within 3 mm): a pushing aid, never a hold.

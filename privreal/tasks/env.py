@@ -12,7 +12,13 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from privreal.privileges import force_schedule, gate_open, nearest_box_point, virtual_force
+from privreal.privileges import (
+    footprint_normal,
+    force_schedule,
+    gate_open,
+    nearest_box_point,
+    virtual_force,
+)
 from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, HAND_BODIES, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
 from privreal.tasks.config import PrivilegeConfig, TaskConfig
@@ -650,9 +656,11 @@ class BoxEnv:
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
         cone = pc.force_cone_deg
-        away = None if cone is None else p_obj - p_tcp
+        push_dir = None
+        if cone is not None:
+            push_dir = footprint_normal(p_tcp, p_obj, self._object_rot(), self.half_size)
         self._xfrc[:, self._obj_body, :3] = virtual_force(
-            action[:, 7:9], self.gate, force_n, away, 90.0 if cone is None else cone
+            action[:, 7:9], self.gate, force_n, push_dir, 90.0 if cone is None else cone
         )
         self.tcp_prev = p_tcp
 
