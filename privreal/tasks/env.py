@@ -655,12 +655,11 @@ class BoxEnv:
         self.gate &= self._force_active()
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
-        cone = pc.force_cone_deg
-        push_dir = None
-        if cone is not None:
+        push_dir = None  # any direction
+        if pc.force_cone_deg is not None:
             push_dir = footprint_normal(p_tcp, p_obj, self._object_rot(), self.half_size)
         self._xfrc[:, self._obj_body, :3] = virtual_force(
-            action[:, 7:9], self.gate, force_n, push_dir, 90.0 if cone is None else cone
+            action[:, 7:9], self.gate, force_n, push_dir, pc.force_cone_deg or 90.0
         )
         self.tcp_prev = p_tcp
 
