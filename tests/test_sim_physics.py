@@ -713,8 +713,8 @@ def test_the_virtual_force_pushes_the_box_away_from_the_hand_never_toward_it(con
     """Stage 2, alpha 0.85 (gate radius 25.5 cm), the hand held pointing down behind the
     box's -y face (push starts; boxes yawed up to 30 deg). The force commanded at full along
     +y moves the box away from the hand. Along -y, without `force_cone_deg` it moves the
-    box toward the hand; with a 90 deg cone, only the part across the hand-box line is left,
-    which swings the box around the hand but never brings it nearer."""
+    box toward the hand; with a 90 deg cone, only the part along the box's -y side is left,
+    which slides the box past the hand but never brings it nearer."""
 
     cfg = task_config("push-grasp")
     privileges = dataclasses.replace(
