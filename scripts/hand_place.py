@@ -49,8 +49,8 @@ def hand_place(path: Path, stage: int, alpha: float | None, episodes: int, seed:
         success |= result.success & active
         # A finished episode's state is already its successor's (env.step resets it).
         live = active & ~(result.terminated | result.truncated)
-        rot = env._site_xmat[:, env._obj_site].reshape(-1, 3, 3)
-        local = np.einsum("nji,nj->ni", rot, env.tcp_pos() - env.object_pos()) * 100.0  # cm
+        to_tcp = env.tcp_pos() - env.object_pos()
+        local = np.einsum("nji,nj->ni", env._object_rot(), to_tcp) * 100.0  # box frame, cm
         gate = live & env.gate
         new = gate & np.isnan(first_gate[:, 0])
         first_gate[new] = local[new]
