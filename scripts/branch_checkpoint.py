@@ -1,0 +1,63 @@
+"""Branch a training checkpoint: a copy whose curriculum stage or PPO settings are changed.
+
+    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--gamma G]
+
+`privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
+iteration under the changed settings (a resume takes them from the checkpoint, not from the
+command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the curriculum's
+version up by one (episodes begun before do not count) and a history entry with no success
+rate, since no promotion made it. `--gamma` sets PPO's discount (per 40 ms control step).
+Prints the changed fields as JSON.
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+from privreal.train import checkpoint
+
+
+def branch(src: Path, dst: Path, stage_3: bool, gamma: float | None) -> dict:
+    ckpt = checkpoint.load(src)
+    infos = ckpt["infos"]
+    changed = {}
+    if stage_3:
+        state = infos["curriculum"]["state"]
+        if state["stage"] != 2:
+            raise SystemExit(f"{src} is in stage {state['stage']}; --stage-3 branches stage 2")
+        alpha_min = infos["task_config"]["privileges"]["alpha_min"]
+        state.update(stage=3, delta_r=0.0, alpha=alpha_min, version=state["version"] + 1)
+        state["history"].append(
+            {
+                "iteration": infos["iteration"],
+                "stage": 3,
+                "delta_r": 0.0,
+                "alpha": alpha_min,
+                "success_rate": None,
+            }
+        )
+        infos["curriculum"]["window"] = []
+        changed["curriculum"] = {k: v for k, v in state.items() if k != "history"}
+    if gamma is not None:
+        if not 0.0 < gamma < 1.0:
+            raise SystemExit(f"--gamma must be in (0, 1), got {gamma}")
+        infos["ppo"]["gamma"] = gamma
+        changed["gamma"] = gamma
+    checkpoint.task_config_of(ckpt)  # both configurations still load
+    checkpoint.ppo_config_of(ckpt)
+    checkpoint.save(dst, ckpt)
+    return changed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("src", type=Path)
+    parser.add_argument("dst", type=Path)
+    parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
+    parser.add_argument("--gamma", type=float, default=None, help="PPO's discount per step")
+    args = parser.parse_args()
+    print(json.dumps(branch(args.src, args.dst, args.stage_3, args.gamma)))
+
+
+if __name__ == "__main__":
+    main()
