@@ -1,12 +1,14 @@
 """Branch a training checkpoint: a copy whose curriculum stage or PPO settings are changed.
 
-    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--gamma G]
+    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--gamma G] [--demo-steps LO HI]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
 iteration under the changed settings (a resume takes them from the checkpoint, not from the
 command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the curriculum's
 version up by one (episodes begun before do not count) and a history entry with no success
 rate, since no promotion made it. `--gamma` sets PPO's discount (per 40 ms control step).
+`--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
+(`PrivilegeConfig.pregrasp_demo_steps`).
 Prints the changed fields as JSON.
 """
 
@@ -17,7 +19,9 @@ from pathlib import Path
 from privreal.train import checkpoint
 
 
-def branch(src: Path, dst: Path, stage_3: bool, gamma: float | None) -> dict:
+def branch(
+    src: Path, dst: Path, stage_3: bool, gamma: float | None, demo_steps: list[int] | None
+) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
     changed = {}
@@ -43,6 +47,9 @@ def branch(src: Path, dst: Path, stage_3: bool, gamma: float | None) -> dict:
             raise SystemExit(f"--gamma must be in (0, 1), got {gamma}")
         infos["ppo"]["gamma"] = gamma
         changed["gamma"] = gamma
+    if demo_steps is not None:
+        infos["task_config"]["privileges"]["pregrasp_demo_steps"] = list(demo_steps)
+        changed["pregrasp_demo_steps"] = list(demo_steps)
     checkpoint.task_config_of(ckpt)  # both configurations still load
     checkpoint.ppo_config_of(ckpt)
     checkpoint.save(dst, ckpt)
@@ -55,8 +62,9 @@ def main() -> None:
     parser.add_argument("dst", type=Path)
     parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
     parser.add_argument("--gamma", type=float, default=None, help="PPO's discount per step")
+    parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
     args = parser.parse_args()
-    print(json.dumps(branch(args.src, args.dst, args.stage_3, args.gamma)))
+    print(json.dumps(branch(args.src, args.dst, args.stage_3, args.gamma, args.demo_steps)))
 
 
 if __name__ == "__main__":

@@ -201,7 +201,7 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
 
 
-def test_privilege_config_refuses_fade_options_force_schedule_would_ignore_and_wide_cones():
+def test_privilege_config_refuses_ignored_fade_options_wide_cones_and_empty_demo_steps():
     with pytest.raises(BadInput, match="force_scales_with_alpha off"):
         PrivilegeConfig(force_fade_alpha=0.06)  # the force scales with alpha by default
     with pytest.raises(BadInput, match="needs force_fade_alpha"):
@@ -210,3 +210,7 @@ def test_privilege_config_refuses_fade_options_force_schedule_would_ignore_and_w
     for cone in (0.0, 120.0):
         with pytest.raises(BadInput, match="outside"):
             PrivilegeConfig(force_cone_deg=cone)
+    for steps in ((100, 50), (50, 50), (-10, 50)):
+        with pytest.raises(BadInput, match="not a step range"):
+            PrivilegeConfig(pregrasp_demo_steps=steps)
+    PrivilegeConfig(pregrasp_demo_steps=(50, 100))

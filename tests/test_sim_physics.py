@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from privreal.errors import BadInput
 from privreal.robot.limits import load_limits
 from privreal.sim import scene
 from privreal.sim.scene import HAND_BOX_HALF_M, HAND_BOX_POS_M, TABLE_TOP_Z, SceneConfig
@@ -673,6 +674,32 @@ def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     moved = np.linalg.norm(env.object_pos() - box0, axis=1)
     assert np.max(moved[demo]) < 0.01, moved[demo]
     assert np.all(env.lowest_corner_z()[demo & lifted] > TABLE_TOP_Z + 0.05)
+
+
+def test_demo_starts_within_chosen_steps_restore_only_those_steps():
+    """`pregrasp_demo_steps` (50, 100): every demo start is a recorded state from control
+    steps 50-99 of its rollout, and a range past the rollouts' ends is refused."""
+    cfg = task_config("push-grasp")
+    pc = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        pregrasp_demo_episodes=16,
+        pregrasp_demo_steps=(50, 100),
+    )
+    n = 48
+    env = BoxEnv(cfg.replace(privileges=pc), n, seed=2, nthread=1, help_starts=True)
+    env.set_privileges(3, 0.0, pc.alpha_min, 0)
+    env.reset(np.arange(n))
+    demo = np.flatnonzero(env.start_place == START_PLACES.index("demo"))
+    assert len(demo) >= 10
+    states = demo_states(task_config("push-grasp"), 16)
+    for i in demo:
+        row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))
+        np.testing.assert_allclose(env._qpos[i], states.qpos[row], atol=1e-12)
+        assert 50 <= states.step[row] < 100, states.step[row]
+    late = dataclasses.replace(pc, pregrasp_demo_steps=(5000, 6000))
+    with pytest.raises(BadInput, match="end by step"):
+        BoxEnv(cfg.replace(privileges=late), 4, seed=2, nthread=1, help_starts=True)
 
 
 def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_the_side_grasp():

@@ -256,6 +256,10 @@ class PrivilegeConfig:
     # The share of pre-grasp starts at "demo" where it is valid; the other places share the
     # rest evenly (as at 1/4 in stage 2, session 9's first 10M steps: same demo success).
     pregrasp_demo_share: float = 0.5
+    # Set (lo, hi): demo starts only from the control steps [lo, hi) of their rollouts, to
+    # train where the policy stops finishing them (a hand turned and behind the box at steps
+    # 50-99, about 0-30 % success at 100-149: docs/RESULTS.md, section 17). None: all steps.
+    pregrasp_demo_steps: tuple[int, int] | None = None
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 
@@ -266,6 +270,13 @@ class PrivilegeConfig:
             )
         if self.fade_shrinks_gate and self.force_fade_alpha is None:
             raise BadInput("fade_shrinks_gate needs force_fade_alpha: set one, or turn it off")
+        if self.pregrasp_demo_steps is not None and not (
+            0 <= self.pregrasp_demo_steps[0] < self.pregrasp_demo_steps[1]
+        ):
+            raise BadInput(
+                f"pregrasp_demo_steps {self.pregrasp_demo_steps} is not a step range "
+                "0 <= lo < hi: give one, or None for every step"
+            )
         if self.force_cone_deg is not None and not 0.0 < self.force_cone_deg <= 90.0:
             raise BadInput(
                 f"force_cone_deg {self.force_cone_deg} is outside (0, 90] deg: "

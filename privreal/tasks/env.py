@@ -12,6 +12,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from privreal.errors import BadInput
 from privreal.privileges import (
     footprint_normal,
     force_schedule,
@@ -210,6 +211,17 @@ class BoxEnv:
 
             stage3 = cfg.replace(privileges=PrivilegeConfig())  # one cache entry per physics
             self._demos = demo_states(stage3, cfg.privileges.pregrasp_demo_episodes)
+            steps = cfg.privileges.pregrasp_demo_steps
+            if self._demos is not None:
+                at = self._demos.step
+                lo, hi = steps if steps is not None else (0, at.max() + 1)
+                within = (at >= lo) & (at < hi)
+                self._demo_rows = np.flatnonzero(within)  # the states demo starts draw from
+                if len(self._demo_rows) == 0:
+                    raise BadInput(
+                        f"pregrasp_demo_steps {steps}: the scripted demonstrations end by "
+                        f"step {at.max()}; give a range below that"
+                    )
         # When recording, the last step before any reset: arm+finger positions at every
         # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3),
         # the arm's signed distance to the object (N,) m (capped at ARM_DISTANCE_CUTOFF_M).
@@ -344,10 +356,11 @@ class BoxEnv:
         self.finger_target[grip] = 0.0  # as after a close command: squeezing
 
     def _start_demo(self, sel: np.ndarray) -> None:
-        """Envs `sel` at states drawn uniformly from the scripted demonstrations, with the
-        box size, mass, friction and actuator gains of the demonstration's draw, at rest."""
+        """Envs `sel` at states drawn uniformly from the scripted demonstrations (within
+        `pregrasp_demo_steps`), with the box size, mass, friction and actuator gains of the
+        demonstration's draw, at rest."""
         d = self._demos
-        k = self.rng.integers(len(d.qpos), size=len(sel))
+        k = self._demo_rows[self.rng.integers(len(self._demo_rows), size=len(sel))]
         self._set_object_params(sel, d.half_size[k], d.mass_kg[k], d.friction_scale[k])
         self._set_gains(sel, d.gain_scale[k])
         self._qpos[sel] = d.qpos[k]
