@@ -17,7 +17,9 @@ class PPOConfig:
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
     entropy_coef: float = 0.001  # 0.006 doubled every action std (0.5 -> 1.0) in 6M steps
-    gamma: float = 0.99  # 4 s horizon at 25 Hz: push, grasp and lift take 3-6 s
+    # 100 steps (4 s) at 25 Hz. The scripted stage-3 solution lifts about 270 steps in;
+    # 0.995 in stage 3 changed no success in 11.9M steps (docs/RESULTS.md, section 17).
+    gamma: float = 0.99
     lam: float = 0.95
     init_std: float = 0.5  # absolute pose targets: std 1 clips a third of samples to the box faces
 
