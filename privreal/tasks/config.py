@@ -258,7 +258,7 @@ class PrivilegeConfig:
     pregrasp_demo_share: float = 0.5
     # Set (lo, hi): demo starts only from the control steps [lo, hi) of their rollouts, to
     # train where the policy stops finishing them (a hand turned and behind the box at steps
-    # 50-99, about 0-30 % success at 100-149: docs/RESULTS.md, section 17). None: all steps.
+    # 50-99, 0.29-0.38 success from 100-149: docs/RESULTS.md, section 17). None: all steps.
     pregrasp_demo_steps: tuple[int, int] | None = None
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
