@@ -11,6 +11,12 @@ Success rate: over the finished episodes that *started* under the current curric
 iteration; a promotion needs at least `window` such episodes (the last `window` are used) and a
 rate above `threshold`. The window is cleared after every change, so one success streak can
 trigger at most one step.
+
+Stage 3, with `pregrasp_demo_advance_steps` set: the demo starts' step window (those control
+steps of the scripted rollouts the "demo" starts are drawn from) moves that many steps earlier
+each time demo starts begun under the current state succeed above `pregrasp_demo_advance_rate`
+over a full window of them; at step 0 it stays. A reverse curriculum along the demonstration,
+as Salimans & Chen (2018) moved the start of Montezuma's Revenge back along one.
 """
 
 import dataclasses
@@ -22,11 +28,13 @@ from privreal.tasks.config import CURRICULUM_MODES, PrivilegeConfig
 
 @dataclasses.dataclass
 class CurriculumState:
-    """stage in {1, 2, 3}; delta_r in m; alpha dimensionless; version counts changes."""
+    """stage in {1, 2, 3}; delta_r in m; alpha dimensionless; demo_steps the control-step
+    window [lo, hi) demo starts are drawn from (None: every step); version counts changes."""
 
     stage: int
     delta_r: float
     alpha: float
+    demo_steps: list[int] | None = None
     version: int = 0
     history: list[dict] = dataclasses.field(default_factory=list)  # one entry per change
 
@@ -46,29 +54,37 @@ class Curriculum:
         self.cfg = cfg
         self.state = state or self._initial_state()
         self._window: deque[bool] = deque(maxlen=cfg.success_window)
+        self._demo_window: deque[bool] = deque(maxlen=cfg.success_window)
 
     def _initial_state(self) -> CurriculumState:
         c = self.cfg
+        steps = None if c.pregrasp_demo_steps is None else list(c.pregrasp_demo_steps)
         if self.mode in ("full", "no-stage2"):
-            return CurriculumState(stage=1, delta_r=c.delta_r_start_m, alpha=c.alpha_start)
-        if self.mode == "no-stage1":
-            return CurriculumState(stage=2, delta_r=0.0, alpha=c.alpha_start)
-        return CurriculumState(stage=3, delta_r=0.0, alpha=c.alpha_min)
+            stage, delta_r, alpha = 1, c.delta_r_start_m, c.alpha_start
+        elif self.mode == "no-stage1":
+            stage, delta_r, alpha = 2, 0.0, c.alpha_start
+        else:
+            stage, delta_r, alpha = 3, 0.0, c.alpha_min
+        return CurriculumState(stage=stage, delta_r=delta_r, alpha=alpha, demo_steps=steps)
 
     @property
     def success_rate(self) -> float | None:
         """Rate over the current window, None while the window is empty."""
         return sum(self._window) / len(self._window) if self._window else None
 
-    def record(self, successes: list[bool], versions: list[int]) -> None:
-        """Add finished episodes; those started under an older state are ignored."""
+    def record(self, successes: list[bool], versions: list[int], demo: bool = False) -> None:
+        """Add finished episodes from ordinary starts (or, `demo`, from demo starts); those
+        started under an older state are ignored."""
+        window = self._demo_window if demo else self._window
         for ok, version in zip(successes, versions, strict=True):
             if version == self.state.version:
-                self._window.append(bool(ok))
+                window.append(bool(ok))
 
     def update(self, iteration: int) -> bool:
         """Promote if the window is full and its success rate beats the threshold."""
-        if self.state.stage == 3 or len(self._window) < self.cfg.success_window:
+        if self.state.stage == 3:
+            return self._advance_demo_steps(iteration)
+        if len(self._window) < self.cfg.success_window:
             return False
         rate = self.success_rate
         if rate is None or rate <= self.cfg.success_threshold:
@@ -87,6 +103,26 @@ class Curriculum:
             s.alpha = max(s.alpha * c.alpha_decay, c.alpha_min)
             if s.alpha <= c.alpha_min:
                 s.stage = 3
+        self._changed(iteration, rate)
+        return True
+
+    def _advance_demo_steps(self, iteration: int) -> bool:
+        s, c = self.state, self.cfg
+        if not c.pregrasp_demo_advance_steps or s.demo_steps is None or s.demo_steps[0] == 0:
+            return False
+        if len(self._demo_window) < c.success_window:
+            return False
+        rate = sum(self._demo_window) / len(self._demo_window)
+        if rate <= c.pregrasp_demo_advance_rate:
+            return False
+        lo, hi = s.demo_steps
+        new_lo = max(0, lo - c.pregrasp_demo_advance_steps)
+        s.demo_steps = [new_lo, new_lo + hi - lo]
+        self._changed(iteration, rate)
+        return True
+
+    def _changed(self, iteration: int, rate: float) -> None:
+        s = self.state
         s.version += 1
         s.history.append(
             {
@@ -94,17 +130,24 @@ class Curriculum:
                 "stage": s.stage,
                 "delta_r": s.delta_r,
                 "alpha": s.alpha,
+                "demo_steps": s.demo_steps,
                 "success_rate": rate,
             }
         )
         self._window.clear()
-        return True
+        self._demo_window.clear()
 
     def state_dict(self) -> dict:
-        return {"mode": self.mode, "state": self.state.to_dict(), "window": list(self._window)}
+        return {
+            "mode": self.mode,
+            "state": self.state.to_dict(),
+            "window": list(self._window),
+            "demo_window": list(self._demo_window),
+        }
 
     @classmethod
     def from_state_dict(cls, raw: dict, cfg: PrivilegeConfig) -> "Curriculum":
         cur = cls(raw["mode"], cfg, CurriculumState(**raw["state"]))
         cur._window.extend(raw["window"])
+        cur._demo_window.extend(raw["demo_window"])
         return cur

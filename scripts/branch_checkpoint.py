@@ -1,6 +1,7 @@
 """Branch a training checkpoint: a copy whose curriculum stage or PPO settings are changed.
 
     python scripts/branch_checkpoint.py SRC DST [--stage-3] [--gamma G] [--demo-steps LO HI]
+        [--demo-advance STEPS] [--demo-advance-rate R]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
 iteration under the changed settings (a resume takes them from the checkpoint, not from the
@@ -8,7 +9,9 @@ command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the cur
 version up by one (episodes begun before do not count) and a history entry with no success
 rate, since no promotion made it. `--gamma` sets PPO's discount (per 40 ms control step).
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
-(`PrivilegeConfig.pregrasp_demo_steps`).
+(`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window). `--demo-advance`
+moves that window STEPS earlier whenever demo starts succeed above R in stage 3
+(`pregrasp_demo_advance_steps`, `pregrasp_demo_advance_rate`).
 Prints the changed fields as JSON.
 """
 
@@ -16,11 +19,18 @@ import argparse
 import json
 from pathlib import Path
 
+from privreal.curriculum import Curriculum
 from privreal.train import checkpoint
 
 
 def branch(
-    src: Path, dst: Path, stage_3: bool, gamma: float | None, demo_steps: list[int] | None
+    src: Path,
+    dst: Path,
+    stage_3: bool = False,
+    gamma: float | None = None,
+    demo_steps: list[int] | None = None,
+    demo_advance: int | None = None,
+    demo_advance_rate: float | None = None,
 ) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
@@ -47,11 +57,21 @@ def branch(
             raise SystemExit(f"--gamma must be in (0, 1), got {gamma}")
         infos["ppo"]["gamma"] = gamma
         changed["gamma"] = gamma
+    privileges = infos["task_config"]["privileges"]
     if demo_steps is not None:
-        infos["task_config"]["privileges"]["pregrasp_demo_steps"] = list(demo_steps)
+        privileges["pregrasp_demo_steps"] = list(demo_steps)
+        infos["curriculum"]["state"]["demo_steps"] = list(demo_steps)
         changed["pregrasp_demo_steps"] = list(demo_steps)
-    checkpoint.task_config_of(ckpt)  # both configurations still load
+    for name, value in (
+        ("pregrasp_demo_advance_steps", demo_advance),
+        ("pregrasp_demo_advance_rate", demo_advance_rate),
+    ):
+        if value is not None:
+            privileges[name] = value
+            changed[name] = value
+    cfg = checkpoint.task_config_of(ckpt)  # the configurations and the state still load
     checkpoint.ppo_config_of(ckpt)
+    Curriculum.from_state_dict(infos["curriculum"], cfg.privileges)
     checkpoint.save(dst, ckpt)
     return changed
 
@@ -63,8 +83,19 @@ def main() -> None:
     parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
     parser.add_argument("--gamma", type=float, default=None, help="PPO's discount per step")
     parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
+    parser.add_argument("--demo-advance", type=int, default=None, metavar="STEPS")
+    parser.add_argument("--demo-advance-rate", type=float, default=None, metavar="R")
     args = parser.parse_args()
-    print(json.dumps(branch(args.src, args.dst, args.stage_3, args.gamma, args.demo_steps)))
+    changed = branch(
+        args.src,
+        args.dst,
+        args.stage_3,
+        args.gamma,
+        args.demo_steps,
+        args.demo_advance,
+        args.demo_advance_rate,
+    )
+    print(json.dumps(changed))
 
 
 if __name__ == "__main__":

@@ -87,6 +87,43 @@ def test_state_round_trip():
     assert again.state == cur.state and again.success_rate == cur.success_rate
 
 
+def test_stage3_demo_window_moves_earlier_on_demo_success_and_stops_at_step_0():
+    """advance 25, rate 0.5, window (60, 160): a full window of demo starts above 50 %
+    moves it to (35, 135), then (10, 110), then (0, 100), where it stays. Exactly 50 %, a
+    window not full, ordinary successes, episodes begun before a move and stage 1 move
+    nothing."""
+    cfg = PrivilegeConfig(
+        success_window=10,
+        pregrasp_demo_steps=(60, 160),
+        pregrasp_demo_advance_steps=25,
+        pregrasp_demo_advance_rate=0.5,
+    )
+    cur = Curriculum("none", cfg)
+    assert cur.state.demo_steps == [60, 160]
+
+    def feed(n_ok: int, n: int = 10, demo: bool = True, version=None) -> bool:
+        v = cur.state.version if version is None else version
+        cur.record([True] * n_ok + [False] * (n - n_ok), [v] * n, demo=demo)
+        return cur.update(0)
+
+    assert not feed(5), "exactly 50 %: not above"
+    cur = Curriculum("none", cfg)
+    assert not feed(10, demo=False), "ordinary successes do not move it"
+    assert not feed(9, n=9)
+    assert feed(1, n=1) and cur.state.demo_steps == [35, 135]
+    assert cur.state.version == 1 and cur.state.history[-1]["demo_steps"] == [35, 135]
+    assert not feed(10, version=0), "begun before the move"
+    assert feed(6) and cur.state.demo_steps == [10, 110]
+    assert feed(10) and cur.state.demo_steps == [0, 100]
+    assert not feed(10) and cur.state.demo_steps == [0, 100] and cur.state.version == 3
+    again = Curriculum.from_state_dict(cur.state_dict(), cfg)
+    assert again.state == cur.state and again._demo_window == cur._demo_window
+
+    staged = Curriculum("full", cfg)
+    staged.record([True] * 10, [0] * 10, demo=True)
+    assert not staged.update(0) and staged.state.demo_steps == [60, 160], "stage 3 only"
+
+
 def test_unknown_mode_is_bad_input():
     with pytest.raises(BadInput):
         Curriculum("sometimes", CFG)
@@ -201,7 +238,7 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
 
 
-def test_privilege_config_refuses_ignored_fade_options_wide_cones_and_empty_demo_steps():
+def test_privilege_config_refuses_ignored_fade_options_wide_cones_and_bad_demo_windows():
     with pytest.raises(BadInput, match="force_scales_with_alpha off"):
         PrivilegeConfig(force_fade_alpha=0.06)  # the force scales with alpha by default
     with pytest.raises(BadInput, match="needs force_fade_alpha"):
@@ -214,3 +251,12 @@ def test_privilege_config_refuses_ignored_fade_options_wide_cones_and_empty_demo
         with pytest.raises(BadInput, match="not a step range"):
             PrivilegeConfig(pregrasp_demo_steps=steps)
     PrivilegeConfig(pregrasp_demo_steps=(50, 100))
+    with pytest.raises(BadInput, match="set pregrasp_demo_steps too"):
+        PrivilegeConfig(pregrasp_demo_advance_steps=25)
+    for steps, rate in ((-25, 0.5), (25, 1.0)):
+        with pytest.raises(BadInput, match="must be >= 0"):
+            PrivilegeConfig(
+                pregrasp_demo_steps=(50, 100),
+                pregrasp_demo_advance_steps=steps,
+                pregrasp_demo_advance_rate=rate,
+            )

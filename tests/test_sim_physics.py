@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+import torch
 
 from privreal.errors import BadInput
 from privreal.robot.limits import load_limits
@@ -700,6 +701,46 @@ def test_demo_starts_within_chosen_steps_restore_only_those_steps():
     late = dataclasses.replace(pc, pregrasp_demo_steps=(5000, 6000))
     with pytest.raises(BadInput, match="end by step"):
         BoxEnv(cfg.replace(privileges=late), 4, seed=2, nthread=1, help_starts=True)
+
+
+def test_demo_episodes_fill_the_demo_window_and_the_states_window_reaches_the_env():
+    """Through PrivilegedVecEnv, stage 3: the curriculum state's demo step window decides
+    where demo starts come from at the next reset, and every finished demo-start episode
+    (only those) lands in the curriculum's demo window."""
+    from privreal.curriculum import Curriculum
+    from privreal.train.vecenv import PrivilegedVecEnv
+
+    cfg = task_config("push-grasp")
+    pc = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        pregrasp_demo_episodes=16,
+        pregrasp_demo_steps=(50, 100),
+        pregrasp_demo_advance_steps=25,
+    )
+    curriculum = Curriculum("none", pc)
+    n = 16
+    env = BoxEnv(cfg.replace(privileges=pc), n, seed=4, nthread=1, help_starts=True)
+    venv = PrivilegedVecEnv(env, curriculum)
+    states = demo_states(task_config("push-grasp"), 16)
+
+    def demo_steps_now() -> np.ndarray:
+        demo = np.flatnonzero(env.start_place == START_PLACES.index("demo"))
+        rows = [np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1)) for i in demo]
+        return states.step[rows]
+
+    at = demo_steps_now()
+    assert len(at) >= 3 and np.all((at >= 50) & (at < 100))
+    curriculum.state.demo_steps = [0, 25]
+    venv.apply_curriculum()
+    env.reset(np.arange(n))
+    assert len(demo_steps_now()) >= 3 and np.all(demo_steps_now() < 25)
+    for _ in range(env.max_steps):
+        venv.step(torch.zeros(n, cfg.control.num_actions))
+    finished = venv.stats["place_episodes"]
+    assert finished[START_PLACES.index("demo")] >= 3
+    assert len(curriculum._demo_window) == finished[START_PLACES.index("demo")]
+    assert len(curriculum._window) == finished[0] == 0, "every start was helped"
 
 
 def test_push_starts_span_the_push_to_the_edge_and_high_hands_turn_back_toward_the_side_grasp():

@@ -260,6 +260,14 @@ class PrivilegeConfig:
     # train where the policy stops finishing them (a hand turned and behind the box at steps
     # 50-99, 0.29-0.38 success from 100-149: docs/RESULTS.md, section 17). None: all steps.
     pregrasp_demo_steps: tuple[int, int] | None = None
+    # Stage 3: when demo starts succeed above demo_advance_rate over a success_window of
+    # them, the window above moves this many steps earlier (its width kept, its start not
+    # below 0): a reverse curriculum toward the ordinary start, its window kept in the
+    # curriculum's state. 0: the window stays where it is. The rate is chosen, not tuned:
+    # training's demo starts over every step succeeded 0.36-0.43 of the time, where the
+    # deterministic policy finished everything from step 250 on (section 17).
+    pregrasp_demo_advance_steps: int = 0
+    pregrasp_demo_advance_rate: float = 0.4
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 
@@ -276,6 +284,15 @@ class PrivilegeConfig:
             raise BadInput(
                 f"pregrasp_demo_steps {self.pregrasp_demo_steps} is not a step range "
                 "0 <= lo < hi: give one, or None for every step"
+            )
+        if self.pregrasp_demo_advance_steps < 0 or not 0.0 <= self.pregrasp_demo_advance_rate < 1.0:
+            raise BadInput(
+                f"pregrasp_demo_advance_steps {self.pregrasp_demo_advance_steps} must be >= 0 and "
+                f"pregrasp_demo_advance_rate {self.pregrasp_demo_advance_rate} in [0, 1)"
+            )
+        if self.pregrasp_demo_advance_steps and self.pregrasp_demo_steps is None:
+            raise BadInput(
+                "pregrasp_demo_advance_steps moves a demo step window: set pregrasp_demo_steps too"
             )
         if self.force_cone_deg is not None and not 0.0 < self.force_cone_deg <= 90.0:
             raise BadInput(

@@ -211,17 +211,8 @@ class BoxEnv:
 
             stage3 = cfg.replace(privileges=PrivilegeConfig())  # one cache entry per physics
             self._demos = demo_states(stage3, cfg.privileges.pregrasp_demo_episodes)
-            steps = cfg.privileges.pregrasp_demo_steps
             if self._demos is not None:
-                at = self._demos.step
-                lo, hi = steps if steps is not None else (0, at.max() + 1)
-                within = (at >= lo) & (at < hi)
-                self._demo_rows = np.flatnonzero(within)  # the states demo starts draw from
-                if len(self._demo_rows) == 0:
-                    raise BadInput(
-                        f"pregrasp_demo_steps {steps}: the scripted demonstrations end by "
-                        f"step {at.max()}; give a range below that"
-                    )
+                self.set_demo_steps(cfg.privileges.pregrasp_demo_steps)
         # When recording, the last step before any reset: arm+finger positions at every
         # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3),
         # the arm's signed distance to the object (N,) m (capped at ARM_DISTANCE_CUTOFF_M).
@@ -233,6 +224,11 @@ class BoxEnv:
         self.reset(np.arange(n))
 
     @property
+    def has_demos(self) -> bool:
+        """Episodes may start at place "demo" (push-grasp's scripted rollouts, when helped)."""
+        return self._demos is not None
+
+    @property
     def helped(self) -> np.ndarray:
         """(N,) bool: the current episode began from a pre-grasp start."""
         return self.start_place > 0
@@ -241,6 +237,19 @@ class BoxEnv:
     def set_privileges(self, stage: int, delta_r: float, alpha: float, version: int) -> None:
         """Privileges that environments get at their next reset."""
         self._next = (stage, delta_r, alpha, version)
+
+    def set_demo_steps(self, steps: tuple[int, int] | list[int] | None) -> None:
+        """Demo starts from the next resets on are drawn from the control steps [lo, hi) of
+        the scripted rollouts (None: every step); refuses a window past the rollouts' ends."""
+        at = self._demos.step
+        lo, hi = steps if steps is not None else (0, at.max() + 1)
+        rows = np.flatnonzero((at >= lo) & (at < hi))
+        if len(rows) == 0:
+            raise BadInput(
+                f"pregrasp_demo_steps {steps}: the scripted demonstrations end by "
+                f"step {at.max()}; give a range below that"
+            )
+        self._demo_rows = rows  # the states demo starts draw from
 
     def _force_active(self) -> np.ndarray:
         return (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
@@ -356,9 +365,9 @@ class BoxEnv:
         self.finger_target[grip] = 0.0  # as after a close command: squeezing
 
     def _start_demo(self, sel: np.ndarray) -> None:
-        """Envs `sel` at states drawn uniformly from the scripted demonstrations (within
-        `pregrasp_demo_steps`), with the box size, mass, friction and actuator gains of the
-        demonstration's draw, at rest."""
+        """Envs `sel` at states drawn uniformly from the scripted demonstrations (within the
+        step window of `set_demo_steps`), with the box size, mass, friction and actuator
+        gains of the demonstration's draw, at rest."""
         d = self._demos
         k = self._demo_rows[self.rng.integers(len(self._demo_rows), size=len(sel))]
         self._set_object_params(sel, d.half_size[k], d.mass_kg[k], d.friction_scale[k])

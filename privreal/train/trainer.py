@@ -241,6 +241,7 @@ def train(s: TrainSettings) -> dict:
             succ=f"{row['success_rate']:.2f}",
             eval=f"{eval_rate:.2f}",
             changed="*" if changed else "",
+            **({} if state.demo_steps is None else {"demo": "{}-{}".format(*state.demo_steps)}),
         )
     writer.close()
     return {

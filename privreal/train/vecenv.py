@@ -8,6 +8,8 @@ from tensordict import TensorDict
 from privreal.curriculum import Curriculum
 from privreal.tasks.env import START_PLACES, BoxEnv
 
+DEMO_PLACE = START_PLACES.index("demo")
+
 
 class PrivilegedVecEnv(VecEnv):
     """Feeds finished episodes to the curriculum; its changes reach envs at their reset."""
@@ -30,6 +32,8 @@ class PrivilegedVecEnv(VecEnv):
     def apply_curriculum(self) -> None:
         s = self.curriculum.state
         self.env.set_privileges(s.stage, s.delta_r, s.alpha, s.version)
+        if self.env.has_demos:
+            self.env.set_demo_steps(s.demo_steps)
 
     def reset_stats(self) -> None:
         """Clear the per-iteration statistics (gate-open fraction, episode outcomes); episode
@@ -77,6 +81,10 @@ class PrivilegedVecEnv(VecEnv):
             self._returns[idx] = 0.0
             self.curriculum.record(
                 r.episode_success[counted].tolist(), r.finished_versions[counted].tolist()
+            )
+            demo = idx[r.finished_place[idx] == DEMO_PLACE]
+            self.curriculum.record(
+                r.episode_success[demo].tolist(), r.finished_versions[demo].tolist(), demo=True
             )
         self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
         self._obs = self._tensordict(r.obs, r.critic_obs)
