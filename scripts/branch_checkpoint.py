@@ -1,7 +1,7 @@
 """Branch a training checkpoint: a copy whose curriculum stage or PPO settings are changed.
 
     python scripts/branch_checkpoint.py SRC DST [--stage-3] [--gamma G] [--demo-steps LO HI]
-        [--demo-advance STEPS] [--demo-advance-rate R]
+        [--privilege NAME=JSON ...]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
 iteration under the changed settings (a resume takes them from the checkpoint, not from the
@@ -9,9 +9,8 @@ command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the cur
 version up by one (episodes begun before do not count) and a history entry with no success
 rate, since no promotion made it. `--gamma` sets PPO's discount (per 40 ms control step).
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
-(`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window). `--demo-advance`
-moves that window STEPS earlier whenever demo starts succeed above R in stage 3
-(`pregrasp_demo_advance_steps`, `pregrasp_demo_advance_rate`).
+(`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window). `--privilege`
+sets any other `PrivilegeConfig` field to a JSON value, e.g. `pregrasp_demo_advance_steps=25`.
 Prints the changed fields as JSON.
 """
 
@@ -29,8 +28,7 @@ def branch(
     stage_3: bool = False,
     gamma: float | None = None,
     demo_steps: list[int] | None = None,
-    demo_advance: int | None = None,
-    demo_advance_rate: float | None = None,
+    privileges: dict | None = None,
 ) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
@@ -47,33 +45,45 @@ def branch(
                 "stage": 3,
                 "delta_r": 0.0,
                 "alpha": alpha_min,
+                "demo_steps": state["demo_steps"],
                 "success_rate": None,
             }
         )
         infos["curriculum"]["window"] = []
+        infos["curriculum"]["demo_window"] = []
         changed["curriculum"] = {k: v for k, v in state.items() if k != "history"}
     if gamma is not None:
         if not 0.0 < gamma < 1.0:
             raise SystemExit(f"--gamma must be in (0, 1), got {gamma}")
         infos["ppo"]["gamma"] = gamma
         changed["gamma"] = gamma
-    privileges = infos["task_config"]["privileges"]
+    current = infos["task_config"]["privileges"]
     if demo_steps is not None:
-        privileges["pregrasp_demo_steps"] = list(demo_steps)
+        current["pregrasp_demo_steps"] = list(demo_steps)
         infos["curriculum"]["state"]["demo_steps"] = list(demo_steps)
         changed["pregrasp_demo_steps"] = list(demo_steps)
-    for name, value in (
-        ("pregrasp_demo_advance_steps", demo_advance),
-        ("pregrasp_demo_advance_rate", demo_advance_rate),
-    ):
-        if value is not None:
-            privileges[name] = value
-            changed[name] = value
+    for name, value in (privileges or {}).items():
+        if name not in current or name == "pregrasp_demo_steps":
+            raise SystemExit(
+                f"--privilege {name}: not a PrivilegeConfig field (the demo window: --demo-steps)"
+            )
+        current[name] = value
+        changed[name] = value
     cfg = checkpoint.task_config_of(ckpt)  # the configurations and the state still load
     checkpoint.ppo_config_of(ckpt)
     Curriculum.from_state_dict(infos["curriculum"], cfg.privileges)
     checkpoint.save(dst, ckpt)
     return changed
+
+
+def _name_value(text: str) -> tuple[str, object]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=JSON")
+    try:
+        return name, json.loads(value)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"{text!r}: the value is not JSON ({e})") from e
 
 
 def main() -> None:
@@ -83,17 +93,10 @@ def main() -> None:
     parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
     parser.add_argument("--gamma", type=float, default=None, help="PPO's discount per step")
     parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
-    parser.add_argument("--demo-advance", type=int, default=None, metavar="STEPS")
-    parser.add_argument("--demo-advance-rate", type=float, default=None, metavar="R")
+    parser.add_argument("--privilege", type=_name_value, action="append", default=[])
     args = parser.parse_args()
     changed = branch(
-        args.src,
-        args.dst,
-        args.stage_3,
-        args.gamma,
-        args.demo_steps,
-        args.demo_advance,
-        args.demo_advance_rate,
+        args.src, args.dst, args.stage_3, args.gamma, args.demo_steps, dict(args.privilege)
     )
     print(json.dumps(changed))
 
