@@ -238,7 +238,7 @@ def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():
     np.testing.assert_allclose(force, [6.0, 6.0, 3.0, 0.6])
 
 
-def test_privilege_config_refuses_ignored_fade_options_wide_cones_and_bad_demo_windows():
+def test_privilege_config_refuses_ignored_fade_options_wide_cones_shares_and_bad_demo_windows():
     with pytest.raises(BadInput, match="force_scales_with_alpha off"):
         PrivilegeConfig(force_fade_alpha=0.06)  # the force scales with alpha by default
     with pytest.raises(BadInput, match="needs force_fade_alpha"):
@@ -251,6 +251,9 @@ def test_privilege_config_refuses_ignored_fade_options_wide_cones_and_bad_demo_w
         with pytest.raises(BadInput, match="not a step range"):
             PrivilegeConfig(pregrasp_demo_steps=steps)
     PrivilegeConfig(pregrasp_demo_steps=(50, 100))
+    for name in ("pregrasp_start_fraction", "pregrasp_demo_share"):
+        with pytest.raises(BadInput, match=f"{name} 1.5 is outside"):
+            PrivilegeConfig(**{name: 1.5})
     with pytest.raises(BadInput, match="set pregrasp_demo_steps too"):
         PrivilegeConfig(pregrasp_demo_advance_steps=25)
     for steps, rate in ((-25, 0.5), (25, 1.0)):

@@ -285,6 +285,9 @@ class PrivilegeConfig:
                 f"pregrasp_demo_steps {self.pregrasp_demo_steps} is not a step range "
                 "0 <= lo < hi: give one, or None for every step"
             )
+        for name in ("pregrasp_start_fraction", "pregrasp_closed_fraction", "pregrasp_demo_share"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise BadInput(f"{name} {getattr(self, name)} is outside [0, 1]: give a share")
         if self.pregrasp_demo_advance_steps < 0 or not 0.0 <= self.pregrasp_demo_advance_rate < 1.0:
             raise BadInput(
                 f"pregrasp_demo_advance_steps {self.pregrasp_demo_advance_steps} must be >= 0 and "
