@@ -643,6 +643,15 @@ def test_the_hand_contact_sensor_reads_the_hands_force_on_the_box():
     np.testing.assert_allclose(forces[-1], [0.0, 0.0, weight], atol=0.02 * weight)
 
 
+def _demo_rows(env: BoxEnv):
+    """The envs at a demo start (ids), and for each the nearest state of push-grasp's 16
+    recorded rollouts (rows into the DemoStates, also returned): the one it must equal."""
+    states = demo_states(task_config("push-grasp"), 16)
+    ids = np.flatnonzero(env.start_place == START_PLACES.index("demo"))
+    rows = np.array([np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1)) for i in ids])
+    return ids, rows.astype(int), states
+
+
 def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     """Stage 2: half the pre-grasp starts are "demo" starts, states of successful scripted
     push-turn-grasp rollouts (stage 3 physics), under stage 3's rules. Restored at rest
@@ -660,11 +669,9 @@ def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     demo = env.start_place == START_PLACES.index("demo")
     assert 22 <= demo.sum() <= 42, "half the starts (pregrasp_demo_share), 3 places the rest"
     assert np.all(env.stage[demo] == 3)
-    states = demo_states(task_config("push-grasp"), 16)
-    for i in np.flatnonzero(demo):  # each one is a recorded state, its box size that run's
-        row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))
-        np.testing.assert_allclose(env._qpos[i], states.qpos[row], atol=1e-12)
-        np.testing.assert_allclose(env.half_size[i], states.half_size[row], atol=1e-12)
+    ids, rows, states = _demo_rows(env)  # each one a recorded state, its box size that run's
+    np.testing.assert_allclose(env._qpos[ids], states.qpos[rows], atol=1e-12)
+    np.testing.assert_allclose(env.half_size[ids], states.half_size[rows], atol=1e-12)
     lifted = env.lowest_corner_z() > TABLE_TOP_Z + 0.05
     assert (demo & lifted).any() and (demo & ~lifted).any()
     box0 = env.object_pos().copy()
@@ -691,13 +698,10 @@ def test_demo_starts_within_chosen_steps_restore_only_those_steps():
     env = BoxEnv(cfg.replace(privileges=pc), n, seed=2, nthread=1, help_starts=True)
     env.set_privileges(3, 0.0, pc.alpha_min, 0)
     env.reset(np.arange(n))
-    demo = np.flatnonzero(env.start_place == START_PLACES.index("demo"))
-    assert len(demo) >= 10
-    states = demo_states(task_config("push-grasp"), 16)
-    for i in demo:
-        row = np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1))
-        np.testing.assert_allclose(env._qpos[i], states.qpos[row], atol=1e-12)
-        assert 50 <= states.step[row] < 100, states.step[row]
+    ids, rows, states = _demo_rows(env)
+    assert len(ids) >= 10
+    np.testing.assert_allclose(env._qpos[ids], states.qpos[rows], atol=1e-12)
+    assert np.all((states.step[rows] >= 50) & (states.step[rows] < 100)), states.step[rows]
     late = dataclasses.replace(pc, pregrasp_demo_steps=(5000, 6000))
     with pytest.raises(BadInput, match="end by step"):
         BoxEnv(cfg.replace(privileges=late), 4, seed=2, nthread=1, help_starts=True)
@@ -722,11 +726,9 @@ def test_demo_episodes_fill_the_demo_window_and_the_states_window_reaches_the_en
     n = 16
     env = BoxEnv(cfg.replace(privileges=pc), n, seed=4, nthread=1, help_starts=True)
     venv = PrivilegedVecEnv(env, curriculum)
-    states = demo_states(task_config("push-grasp"), 16)
 
     def demo_steps_now() -> np.ndarray:
-        demo = np.flatnonzero(env.start_place == START_PLACES.index("demo"))
-        rows = [np.argmin(np.abs(states.qpos - env._qpos[i]).max(axis=1)) for i in demo]
+        _, rows, states = _demo_rows(env)
         return states.step[rows]
 
     at = demo_steps_now()
