@@ -33,6 +33,7 @@ def main(out: str, runs: list[str], from_m: float, marks: list[str]) -> None:
         ("helped_success_rate", "success, pre-grasp starts"),
         ("push_start_success_rate", "success, push starts"),
         ("demo_start_success_rate", "success, demo starts"),
+        ("demo_front_success_rate", "success, demo starts in the window's front half"),
         ("mean_reward", "mean episode return"),
         ("progress", "stage + alpha/0.85; Delta_R"),
         ("gate_open_fraction", "gate open"),
@@ -40,7 +41,7 @@ def main(out: str, runs: list[str], from_m: float, marks: list[str]) -> None:
         ("learning_rate", "learning rate (log)"),
         ("kl", "KL per update (log)"),
     ]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 23), sharex=True)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 25), sharex=True)
     for run_index, spec in enumerate(runs):
         label, path = spec.split("=", 1)
         color = f"C{run_index}"  # one colour per run in every panel
@@ -68,6 +69,7 @@ def main(out: str, runs: list[str], from_m: float, marks: list[str]) -> None:
                 "helped_success_rate",
                 "push_start_success_rate",
                 "demo_start_success_rate",
+                "demo_front_success_rate",
                 "mean_reward",
                 "reflex_fraction",
             ):

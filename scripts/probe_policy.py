@@ -89,10 +89,7 @@ def probe(
             near = ~closed & ~setback & ~push & ~demo & (grasp_offset < 0.03)
             face_y = env.object_pos()[:, 1] + env.half_size[:, 1] * box_y_axis[:, 1]
             short = edge - face_y < 0.1  # a push start's box within 10 cm of the edge
-            demo_step = np.full(episodes, -1)  # a demo start's control step in its rollout
-            for i in np.flatnonzero(demo):  # the env's own demo states: find the restored one
-                row = np.argmin(np.abs(env._demos.qpos - env._qpos[i]).max(axis=1))
-                demo_step[i] = env._demos.step[row]
+            demo_step = env.demo_step
             kinds = {
                 "closed": closed,
                 "open_near": near,

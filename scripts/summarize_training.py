@@ -23,6 +23,7 @@ COLUMNS = (
     ("setback", "setback_start_success_rate"),
     ("push", "push_start_success_rate"),
     ("demo", "demo_start_success_rate"),
+    ("demo front", "demo_front_success_rate"),
     ("gate open", "gate_open_fraction"),
     ("reflex", "reflex_fraction"),
     ("eval", "eval_success_rate"),

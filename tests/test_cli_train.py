@@ -67,6 +67,7 @@ def test_train_writes_checkpoint_metrics_config_and_tensorboard(trained):
         "eval_success_rate",
         "helped_success_rate",
         "push_start_success_rate",
+        "demo_front_success_rate",
     ):
         assert column in rows[0]
     assert int(rows[1]["env_steps"]) == 2 * 8 * 24

@@ -709,8 +709,9 @@ def test_demo_starts_within_chosen_steps_restore_only_those_steps():
 
 def test_demo_episodes_fill_the_demo_window_and_the_states_window_reaches_the_env():
     """Through PrivilegedVecEnv, stage 3: the curriculum state's demo step window decides
-    where demo starts come from at the next reset, and every finished demo-start episode
-    (only those) lands in the curriculum's demo window."""
+    where demo starts come from at the next reset, every finished demo-start episode (only
+    those) lands in the curriculum's demo window, and those from the window's front half are
+    counted apart."""
     from privreal.curriculum import Curriculum
     from privreal.train.vecenv import PrivilegedVecEnv
 
@@ -736,10 +737,13 @@ def test_demo_episodes_fill_the_demo_window_and_the_states_window_reaches_the_en
     curriculum.state.demo_steps = [0, 25]
     venv.apply_curriculum()
     env.reset(np.arange(n))
-    assert len(demo_steps_now()) >= 3 and np.all(demo_steps_now() < 25)
+    at = demo_steps_now()
+    assert len(at) >= 3 and np.all(at < 25)
     for _ in range(env.max_steps):
         venv.step(torch.zeros(n, cfg.control.num_actions))
     finished = venv.stats["place_episodes"]
+    assert finished.sum() == n, "a held pose: every episode ran to the time limit"
+    assert venv.stats["demo_front"][0] == np.sum(at < 12), "the front half: steps 0-11"
     assert finished[START_PLACES.index("demo")] >= 3
     assert len(curriculum._demo_window) == finished[START_PLACES.index("demo")]
     assert len(curriculum._window) == finished[0] == 0, "every start was helped"

@@ -84,6 +84,7 @@ class StepResult:
     robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
     pad_contacts: np.ndarray  # (N, 2) contacts of the left and right pad with the object
     finished_place: np.ndarray  # (N,) int: the episode's START_PLACES index (0: ordinary)
+    finished_demo_step: np.ndarray  # (N,) int: a demo start's step in its rollout, else -1
     finished_versions: np.ndarray  # (N,) curriculum version each done episode started under
     reflex: np.ndarray  # (N,) bool: the reflex ended the episode (ControlConfig.reflex_force_n)
 
@@ -197,6 +198,7 @@ class BoxEnv:
         self.gate = np.zeros(n, dtype=bool)
         self.randomization_drawn: list[dict] = [{} for _ in range(n)]
         self.start_place = np.zeros(n, dtype=int)  # this episode's START_PLACES index
+        self.demo_step = np.full(n, -1)  # a demo start's control step in its rollout, else -1
         self.succeeded = np.zeros(n, dtype=bool)  # a success seen this episode
         # contact_load() of the last reflex_window_steps control steps, N (ring buffer)
         self._loads = np.zeros((n, cfg.control.reflex_window_steps))
@@ -280,6 +282,7 @@ class BoxEnv:
         self.prev_action[ids] = 0.0
         self.finger_target[ids] = 0.04
         self.start_place[ids] = 0
+        self.demo_step[ids] = -1
         self.succeeded[ids] = False
         self._loads[ids] = 0.0
         if self._pregrasp:
@@ -375,6 +378,7 @@ class BoxEnv:
         self._qpos[sel] = d.qpos[k]
         self._qvel[sel] = 0.0
         self.finger_target[sel] = d.finger_target[k]
+        self.demo_step[sel] = d.step[k]
 
     def _randomize(self, ids: np.ndarray) -> None:
         """Named events; distributions in RandomizationConfig. Records what was drawn."""
@@ -726,6 +730,7 @@ class BoxEnv:
         table_force = np.linalg.norm(self.robot_table_contact(), axis=1)
         finished_versions = self.version.copy()
         finished_place = self.start_place.copy()
+        finished_demo_step = self.demo_step.copy()
         episode_success = self.succeeded.copy()
         if self.record:
             self.step_tcp_pos = self.tcp_pos().copy()
@@ -750,6 +755,7 @@ class BoxEnv:
             table_force,
             pads,
             finished_place,
+            finished_demo_step,
             finished_versions,
             reflex,
         )

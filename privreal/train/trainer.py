@@ -48,6 +48,7 @@ METRICS_COLUMNS = (
     "learning_rate",
     "kl",
     "reflex_fraction",
+    "demo_front_success_rate",
 )
 
 
@@ -207,6 +208,10 @@ def train(s: TrainSettings) -> dict:
         row["success_rate"] = successes[0] / episodes[0] if episodes[0] else float("nan")
         row["episodes"] = int(episodes[0])  # ordinary starts
         row["reflex_fraction"] = st["reflex"] / episodes[0] if episodes[0] else float("nan")
+        front_episodes, front_successes = st["demo_front"]
+        row["demo_front_success_rate"] = (
+            front_successes / front_episodes if front_episodes else float("nan")
+        )
         helped = episodes[1:].sum()  # pre-grasp starts, all places
         row["helped_success_rate"] = successes[1:].sum() / helped if helped else float("nan")
         for i, place in enumerate(START_PLACES[1:], start=1):

@@ -46,6 +46,8 @@ class PrivilegedVecEnv(VecEnv):
             # finished episodes and their successes by START_PLACES index (0: ordinary)
             "place_episodes": np.zeros(len(START_PLACES), dtype=int),
             "place_successes": np.zeros(len(START_PLACES), dtype=int),
+            # demo starts from the front half of the curriculum's demo window: [episodes, successes]
+            "demo_front": np.zeros(2, dtype=int),
             "terms": {},
         }
 
@@ -86,6 +88,12 @@ class PrivilegedVecEnv(VecEnv):
             self.curriculum.record(
                 r.episode_success[demo].tolist(), r.finished_versions[demo].tolist(), demo=True
             )
+            window = self.curriculum.state.demo_steps
+            if window is not None:
+                lo, hi = window
+                at = r.finished_demo_step[demo]
+                front = demo[(at >= lo) & (at < lo + (hi - lo) // 2)]
+                st["demo_front"] += [len(front), int(r.episode_success[front].sum())]
         self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
         self._obs = self._tensordict(r.obs, r.critic_obs)
         extras = {"time_outs": torch.tensor(r.truncated, dtype=torch.float32), "log": {}}
