@@ -1,15 +1,19 @@
 """Probe a checkpoint's deterministic policy by start kind, in the physics of a chosen stage.
 
     python scripts/probe_policy.py CHECKPOINT [--stage 1 --delta-r 0.3 --alpha A] [--episodes 96]
-        [--demo-only] [--force-only-on-resting-box] [--delta-v MPS]
+        [--demo-only] [--demo-steps LO HI] [--demo-bin STEPS] [--force-only-on-resting-box]
+        [--delta-v MPS]
 
 Start kinds: ordinary (what `play` and the curriculum count), and the training-only
 pre-grasp starts: closed on the box, open around it (TCP within 3 cm of the grasp point),
 open further off, in stage 2 "setback" (the hand at the edge, the box set back), and in
 stages 2 and 3 "push" (the hand pointing down behind the box's -y face; "short" where the
 box's +y face starts within 10 cm of the table edge, else "long") and "demo" (a state along
-a scripted push-turn-grasp, by its control step in that rollout: about 0-150 turning and
-pushing, 150-220 rising and turning back beyond the edge, then down, in, close and lift).
+a scripted push-turn-grasp, by its control step in that rollout in bins of `--demo-bin`
+steps, from the window the checkpoint trained at last or `--demo-steps`: in the 17 rollouts the
+box starts moving at steps 68-72 and is 0.62-1.00 of its way pushed by step 100, 0.98-1.00
+by 125; the hand then backs off, rises, turns back beyond the edge, goes down, in, closes
+and lifts, succeeding at steps 282-323).
 Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
@@ -53,11 +57,15 @@ def probe(
     demo_only: bool = False,
     force_only_on_resting_box: bool = False,
     delta_v_mps: float | None = None,
+    demo_steps: list[int] | None = None,
+    demo_bin: int = 50,
 ) -> dict:
     """alpha: the virtual force's scale in stage 2 (None: its floor). demo_only: every
     pre-grasp start a demo start (from 64 scripted episodes if the checkpoint has none).
     force_only_on_resting_box: turn that rule on whatever the checkpoint trained with.
-    delta_v_mps: the velocity gate's scale (m/s), None: the checkpoint's."""
+    delta_v_mps: the velocity gate's scale (m/s), None: the checkpoint's. demo_steps: the
+    demo starts' control-step window [lo, hi), None: the checkpoint's curriculum state's;
+    demo_bin: steps per demo bin."""
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
     if delta_v_mps is not None:
@@ -71,6 +79,9 @@ def probe(
             cfg.privileges, pregrasp_demo_episodes=demos, pregrasp_demo_share=1.0
         )
         cfg = cfg.replace(privileges=pc)
+    steps = demo_steps or ckpt["infos"]["curriculum"]["state"]["demo_steps"]
+    pc = dataclasses.replace(cfg.privileges, pregrasp_demo_steps=steps and tuple(steps))
+    cfg = cfg.replace(privileges=pc)
     policy = checkpoint.policy_from_checkpoint(ckpt)
     out = {}
     for helped in (False, True):
@@ -98,8 +109,10 @@ def probe(
                 "push_short": push & short,
                 "push_long": push & ~short,
                 **{
-                    f"demo_steps_{lo}-{lo + 49}": demo & (demo_step >= lo) & (demo_step < lo + 50)
-                    for lo in range(0, 350, 50)
+                    f"demo_steps_{lo}-{lo + demo_bin - 1}": demo
+                    & (demo_step >= lo)
+                    & (demo_step < lo + demo_bin)
+                    for lo in range(0, 350, demo_bin)
                 },
             }
         else:
@@ -237,6 +250,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=96)
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--demo-only", action="store_true", help="pre-grasp starts: demo only")
+    parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
+    parser.add_argument("--demo-bin", type=int, default=50, help="control steps per demo bin")
     parser.add_argument(
         "--force-only-on-resting-box", action="store_true", help="that rule on, whatever trained"
     )
@@ -256,6 +271,8 @@ def main() -> None:
                 args.demo_only,
                 args.force_only_on_resting_box,
                 args.delta_v,
+                args.demo_steps,
+                args.demo_bin,
             )
         )
     )
