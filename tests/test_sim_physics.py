@@ -684,34 +684,12 @@ def test_demo_starts_restore_scripted_states_whose_held_boxes_stay_lifted():
     assert np.all(env.lowest_corner_z()[demo & lifted] > TABLE_TOP_Z + 0.05)
 
 
-def test_demo_starts_within_chosen_steps_restore_only_those_steps():
+def test_demo_starts_come_from_the_window_and_their_episodes_fill_the_demo_window():
     """`pregrasp_demo_steps` (50, 100): every demo start is a recorded state from control
-    steps 50-99 of its rollout, and a range past the rollouts' ends is refused."""
-    cfg = task_config("push-grasp")
-    pc = dataclasses.replace(
-        cfg.privileges,
-        pregrasp_start_fraction=1.0,
-        pregrasp_demo_episodes=16,
-        pregrasp_demo_steps=(50, 100),
-    )
-    n = 48
-    env = BoxEnv(cfg.replace(privileges=pc), n, seed=2, nthread=1, help_starts=True)
-    env.set_privileges(3, 0.0, pc.alpha_min, 0)
-    env.reset(np.arange(n))
-    ids, rows, states = _demo_rows(env)
-    assert len(ids) >= 10
-    np.testing.assert_allclose(env._qpos[ids], states.qpos[rows], atol=1e-12)
-    assert np.all((states.step[rows] >= 50) & (states.step[rows] < 100)), states.step[rows]
-    late = dataclasses.replace(pc, pregrasp_demo_steps=(5000, 6000))
-    with pytest.raises(BadInput, match="end by step"):
-        BoxEnv(cfg.replace(privileges=late), 4, seed=2, nthread=1, help_starts=True)
-
-
-def test_demo_episodes_fill_the_demo_window_and_the_states_window_reaches_the_env():
-    """Through PrivilegedVecEnv, stage 3: the curriculum state's demo step window decides
-    where demo starts come from at the next reset, every finished demo-start episode (only
-    those) lands in the curriculum's demo window, and those from the window's front half are
-    counted apart."""
+    steps 50-99 of its rollout; a range past the rollouts' ends is refused. Through
+    PrivilegedVecEnv, stage 3, the curriculum state's window decides where demo starts come
+    from at the next reset, every finished demo-start episode (only those) lands in the
+    curriculum's demo window, and those from the window's front half are counted apart."""
     from privreal.curriculum import Curriculum
     from privreal.train.vecenv import PrivilegedVecEnv
 
@@ -724,20 +702,22 @@ def test_demo_episodes_fill_the_demo_window_and_the_states_window_reaches_the_en
         pregrasp_demo_advance_steps=25,
     )
     curriculum = Curriculum("none", pc)
-    n = 16
-    env = BoxEnv(cfg.replace(privileges=pc), n, seed=4, nthread=1, help_starts=True)
+    n = 24
+    env = BoxEnv(cfg.replace(privileges=pc), n, seed=2, nthread=1, help_starts=True)
     venv = PrivilegedVecEnv(env, curriculum)
+    ids, rows, states = _demo_rows(env)
+    assert len(ids) >= 5
+    np.testing.assert_allclose(env._qpos[ids], states.qpos[rows], atol=1e-12)
+    assert np.all((states.step[rows] >= 50) & (states.step[rows] < 100)), states.step[rows]
+    late = dataclasses.replace(pc, pregrasp_demo_steps=(5000, 6000))
+    with pytest.raises(BadInput, match="end by step"):
+        BoxEnv(cfg.replace(privileges=late), 4, seed=2, nthread=1, help_starts=True)
 
-    def demo_steps_now() -> np.ndarray:
-        _, rows, states = _demo_rows(env)
-        return states.step[rows]
-
-    at = demo_steps_now()
-    assert len(at) >= 3 and np.all((at >= 50) & (at < 100))
     curriculum.state.demo_steps = [0, 25]
     venv.apply_curriculum()
     env.reset(np.arange(n))
-    at = demo_steps_now()
+    _, rows, states = _demo_rows(env)
+    at = states.step[rows]
     assert len(at) >= 3 and np.all(at < 25)
     for _ in range(env.max_steps):
         venv.step(torch.zeros(n, cfg.control.num_actions))
