@@ -257,8 +257,9 @@ class PrivilegeConfig:
     # rest evenly (as at 1/4 in stage 2, session 9's first 10M steps: same demo success).
     pregrasp_demo_share: float = 0.5
     # Set (lo, hi): demo starts only from the control steps [lo, hi) of their rollouts, to
-    # train where the policy stops finishing them (a hand turned and behind the box at steps
-    # 50-99, 0.29-0.38 success from 100-149: docs/RESULTS.md, section 17). None: all steps.
+    # train where the policy stops finishing them (the rollouts go down behind the box at
+    # steps 50-69 and push at 70-110; the policy finished 0.29-0.38 of the starts from
+    # 100-149, none from 50-99: docs/RESULTS.md, sections 17-18). None: all steps.
     pregrasp_demo_steps: tuple[int, int] | None = None
     # Stage 3: when demo starts succeed above demo_advance_rate over a success_window of
     # them, the window above moves this many steps earlier (its width kept, its start not
