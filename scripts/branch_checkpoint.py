@@ -9,8 +9,9 @@ command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the cur
 version up by one (episodes begun before do not count) and a history entry with no success
 rate, since no promotion made it. `--gamma` sets PPO's discount (per 40 ms control step).
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
-(`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window). `--privilege`
-sets any other `PrivilegeConfig` field to a JSON value, e.g. `pregrasp_demo_advance_steps=25`.
+(`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window, its outcomes
+cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, e.g.
+`pregrasp_demo_advance_steps=25`.
 Prints the changed fields as JSON.
 """
 
@@ -61,6 +62,7 @@ def branch(
     if demo_steps is not None:
         current["pregrasp_demo_steps"] = list(demo_steps)
         infos["curriculum"]["state"]["demo_steps"] = list(demo_steps)
+        infos["curriculum"]["demo_window"] = []  # outcomes from the old window do not count
         changed["pregrasp_demo_steps"] = list(demo_steps)
     for name, value in (privileges or {}).items():
         if name not in current or name == "pregrasp_demo_steps":
