@@ -14,8 +14,9 @@ trigger at most one step.
 
 Stage 3, with `pregrasp_demo_advance_steps` set: the demo starts' step window (those control
 steps of the scripted rollouts the "demo" starts are drawn from) moves that many steps earlier
-each time demo starts begun under the current state succeed above `pregrasp_demo_advance_rate`
-over a full window of them; at step 0 it stays. A reverse curriculum along the demonstration,
+each time demo starts begun under the current state in the window's front half (the trainer
+feeds only those) succeed above `pregrasp_demo_advance_rate` over a full window of them; at
+step 0 it stays. A reverse curriculum along the demonstration,
 as Salimans & Chen (2018) moved the start of Montezuma's Revenge back along one.
 """
 

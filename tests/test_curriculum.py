@@ -251,11 +251,12 @@ def test_privilege_config_refuses_ignored_fade_options_wide_cones_shares_and_bad
         with pytest.raises(BadInput, match="not a step range"):
             PrivilegeConfig(pregrasp_demo_steps=steps)
     PrivilegeConfig(pregrasp_demo_steps=(50, 100))
-    for name in ("pregrasp_start_fraction", "pregrasp_demo_share"):
+    for name in ("pregrasp_start_fraction", "pregrasp_demo_share", "pregrasp_demo_keep_share"):
         with pytest.raises(BadInput, match=f"{name} 1.5 is outside"):
-            PrivilegeConfig(**{name: 1.5})
-    with pytest.raises(BadInput, match="set pregrasp_demo_steps too"):
-        PrivilegeConfig(pregrasp_demo_advance_steps=25)
+            PrivilegeConfig(**{name: 1.5, "pregrasp_demo_steps": (50, 100)})
+    for field in ("pregrasp_demo_advance_steps", "pregrasp_demo_keep_share"):
+        with pytest.raises(BadInput, match="set pregrasp_demo_steps too"):
+            PrivilegeConfig(**{field: 1})
     for steps, rate in ((-25, 0.5), (25, 1.0)):
         with pytest.raises(BadInput, match="must be >= 0"):
             PrivilegeConfig(

@@ -689,7 +689,9 @@ def test_demo_starts_come_from_the_window_and_their_episodes_fill_the_demo_windo
     steps 50-99 of its rollout; a range past the rollouts' ends is refused. Through
     PrivilegedVecEnv, stage 3, the curriculum state's window decides where demo starts come
     from at the next reset, every finished demo-start episode (only those) lands in the
-    curriculum's demo window, and those from the window's front half are counted apart."""
+    curriculum's demo window if it began in the window's front half (only those), and those
+    are counted apart. With `pregrasp_demo_keep_share` 1 demo starts come from every step
+    from the window's start on."""
     from privreal.curriculum import Curriculum
     from privreal.train.vecenv import PrivilegedVecEnv
 
@@ -712,6 +714,11 @@ def test_demo_starts_come_from_the_window_and_their_episodes_fill_the_demo_windo
     late = dataclasses.replace(pc, pregrasp_demo_steps=(5000, 6000))
     with pytest.raises(BadInput, match="end by step"):
         BoxEnv(cfg.replace(privileges=late), 4, seed=2, nthread=1, help_starts=True)
+    keep = dataclasses.replace(pc, pregrasp_demo_keep_share=1.0)
+    kept = BoxEnv(cfg.replace(privileges=keep), n, seed=2, nthread=1, help_starts=True)
+    _, rows, states = _demo_rows(kept)
+    assert len(rows) >= 5 and np.all(states.step[rows] >= 50)
+    assert np.any(states.step[rows] >= 100), "past the window: 16 rollouts of 280-375 steps"
 
     curriculum.state.demo_steps = [0, 25]
     venv.apply_curriculum()
@@ -723,9 +730,9 @@ def test_demo_starts_come_from_the_window_and_their_episodes_fill_the_demo_windo
         venv.step(torch.zeros(n, cfg.control.num_actions))
     finished = venv.stats["place_episodes"]
     assert finished.sum() == n, "a held pose: every episode ran to the time limit"
-    assert venv.stats["demo_front"][0] == np.sum(at < 12), "the front half: steps 0-11"
-    assert finished[START_PLACES.index("demo")] >= 3
-    assert len(curriculum._demo_window) == finished[START_PLACES.index("demo")]
+    front = np.sum(at < 12)  # the front half: steps 0-11
+    assert venv.stats["demo_front"][0] == front == len(curriculum._demo_window)
+    assert 0 < front < finished[START_PLACES.index("demo")] == len(at)
     assert len(curriculum._window) == finished[0] == 0, "every start was helped"
 
 

@@ -261,14 +261,21 @@ class PrivilegeConfig:
     # steps 50-69 and push at 70-110; the policy finished 0.29-0.38 of the starts from
     # 100-149, none from 50-99: docs/RESULTS.md, sections 17-18). None: all steps.
     pregrasp_demo_steps: tuple[int, int] | None = None
-    # Stage 3: when demo starts succeed above demo_advance_rate over a success_window of
-    # them, the window above moves this many steps earlier (its width kept, its start not
-    # below 0): a reverse curriculum toward the ordinary start, its window kept in the
-    # curriculum's state. 0: the window stays where it is. The rate is chosen, not tuned:
+    # Stage 3: when demo starts from the window's front half succeed above
+    # demo_advance_rate over a success_window of them, the window above moves this many steps
+    # earlier (its width kept, its start not below 0): a reverse curriculum toward the
+    # ordinary start, its window kept in the curriculum's state. The front half decides: over
+    # the whole window, success at its easy end moved it while the front half stood at 0.10-
+    # 0.17 (docs/RESULTS.md section 18). 0: the window stays where it is. The rate is chosen:
     # training's demo starts over every step succeeded 0.36-0.43 of the time, where the
     # deterministic policy finished everything from step 250 on (section 17).
     pregrasp_demo_advance_steps: int = 0
     pregrasp_demo_advance_rate: float = 0.4
+    # The share of demo starts drawn from every step from the window's start to the
+    # rollouts' end instead of from the window, so that the steps a moving window has left
+    # stay trained: the sliding window forgot them (success from steps 125-149 fell from 0.88
+    # to 0.33 once it had passed them, docs/RESULTS.md section 18). 0: all from the window.
+    pregrasp_demo_keep_share: float = 0.0
     success_threshold: float = 0.7
     success_window: int = 256  # finished episodes per decision; reset after each change
 
@@ -286,7 +293,13 @@ class PrivilegeConfig:
                 f"pregrasp_demo_steps {self.pregrasp_demo_steps} is not a step range "
                 "0 <= lo < hi: give one, or None for every step"
             )
-        for name in ("pregrasp_start_fraction", "pregrasp_closed_fraction", "pregrasp_demo_share"):
+        shares = (
+            "pregrasp_start_fraction",
+            "pregrasp_closed_fraction",
+            "pregrasp_demo_share",
+            "pregrasp_demo_keep_share",
+        )
+        for name in shares:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise BadInput(f"{name} {getattr(self, name)} is outside [0, 1]: give a share")
         if self.pregrasp_demo_advance_steps < 0 or not 0.0 <= self.pregrasp_demo_advance_rate < 1.0:
@@ -297,6 +310,11 @@ class PrivilegeConfig:
         if self.pregrasp_demo_advance_steps and self.pregrasp_demo_steps is None:
             raise BadInput(
                 "pregrasp_demo_advance_steps moves a demo step window: set pregrasp_demo_steps too"
+            )
+        if self.pregrasp_demo_keep_share and self.pregrasp_demo_steps is None:
+            raise BadInput(
+                "pregrasp_demo_keep_share keeps the steps after a demo step window: "
+                "set pregrasp_demo_steps too"
             )
         if self.force_cone_deg is not None and not 0.0 < self.force_cone_deg <= 90.0:
             raise BadInput(

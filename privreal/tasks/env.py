@@ -242,7 +242,8 @@ class BoxEnv:
 
     def set_demo_steps(self, steps: tuple[int, int] | list[int] | None) -> None:
         """Demo starts from the next resets on are drawn from the control steps [lo, hi) of
-        the scripted rollouts (None: every step); refuses a window past the rollouts' ends."""
+        the scripted rollouts (None: every step), a `pregrasp_demo_keep_share` of them from
+        every step from lo on; refuses a window past the rollouts' ends."""
         at = self._demos.step
         lo, hi = steps if steps is not None else (0, at.max() + 1)
         rows = np.flatnonzero((at >= lo) & (at < hi))
@@ -252,6 +253,7 @@ class BoxEnv:
                 f"step {at.max()}; give a range below that"
             )
         self._demo_rows = rows  # the states demo starts draw from
+        self._demo_keep_rows = np.flatnonzero(at >= lo)  # ... and those the keep share does
 
     def _force_active(self) -> np.ndarray:
         return (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
@@ -369,10 +371,16 @@ class BoxEnv:
 
     def _start_demo(self, sel: np.ndarray) -> None:
         """Envs `sel` at states drawn uniformly from the scripted demonstrations (within the
-        step window of `set_demo_steps`), with the box size, mass, friction and actuator
-        gains of the demonstration's draw, at rest."""
+        step window of `set_demo_steps`, or with `pregrasp_demo_keep_share` from every step
+        from its start on), with the box size, mass, friction and actuator gains of the
+        demonstration's draw, at rest."""
         d = self._demos
-        k = self._demo_rows[self.rng.integers(len(self._demo_rows), size=len(sel))]
+        keep = self.rng.random(len(sel)) < self.cfg.privileges.pregrasp_demo_keep_share
+        k = np.where(
+            keep,
+            self._demo_keep_rows[self.rng.integers(len(self._demo_keep_rows), size=len(sel))],
+            self._demo_rows[self.rng.integers(len(self._demo_rows), size=len(sel))],
+        )
         self._set_object_params(sel, d.half_size[k], d.mass_kg[k], d.friction_scale[k])
         self._set_gains(sel, d.gain_scale[k])
         self._qpos[sel] = d.qpos[k]

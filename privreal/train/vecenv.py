@@ -84,15 +84,17 @@ class PrivilegedVecEnv(VecEnv):
             self.curriculum.record(
                 r.episode_success[counted].tolist(), r.finished_versions[counted].tolist()
             )
-            demo = idx[r.finished_place[idx] == DEMO_PLACE]
-            self.curriculum.record(
-                r.episode_success[demo].tolist(), r.finished_versions[demo].tolist(), demo=True
-            )
             window = self.curriculum.state.demo_steps
-            if window is not None:
+            if window is not None:  # the window's front half decides its moves
+                demo = idx[r.finished_place[idx] == DEMO_PLACE]
                 lo, hi = window
                 at = r.finished_demo_step[demo]
                 front = demo[(at >= lo) & (at < lo + (hi - lo) // 2)]
+                self.curriculum.record(
+                    r.episode_success[front].tolist(),
+                    r.finished_versions[front].tolist(),
+                    demo=True,
+                )
                 st["demo_front"] += [len(front), int(r.episode_success[front].sum())]
         self.episode_length_buf = torch.from_numpy(self.env.step_count.copy())
         self._obs = self._tensordict(r.obs, r.critic_obs)
