@@ -1,17 +1,18 @@
 """Branch a training checkpoint: a copy whose curriculum stage or PPO settings are changed.
 
-    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--gamma G] [--demo-steps LO HI]
-        [--privilege NAME=JSON ...]
+    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--demo-steps LO HI]
+        [--privilege NAME=JSON ...] [--ppo NAME=JSON ...]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
 iteration under the changed settings (a resume takes them from the checkpoint, not from the
 command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the curriculum's
 version up by one (episodes begun before do not count) and a history entry with no success
-rate, since no promotion made it. `--gamma` sets PPO's discount (per 40 ms control step).
+rate, since no promotion made it.
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
 (`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window, its outcomes
 cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, e.g.
-`pregrasp_demo_advance_steps=25`.
+`pregrasp_demo_advance_steps=25`, and `--ppo` any `PPOConfig` field, e.g. `gamma=0.995` (the
+discount per 40 ms control step) or `action_bound_loss=0.1`.
 Prints the changed fields as JSON.
 """
 
@@ -21,15 +22,16 @@ from pathlib import Path
 
 from privreal.curriculum import Curriculum
 from privreal.train import checkpoint
+from privreal.train.ppo import PPOConfig
 
 
 def branch(
     src: Path,
     dst: Path,
     stage_3: bool = False,
-    gamma: float | None = None,
     demo_steps: list[int] | None = None,
     privileges: dict | None = None,
+    ppo: dict | None = None,
 ) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
@@ -53,11 +55,11 @@ def branch(
         infos["curriculum"]["window"] = []
         infos["curriculum"]["demo_window"] = []
         changed["curriculum"] = {k: v for k, v in state.items() if k != "history"}
-    if gamma is not None:
-        if not 0.0 < gamma < 1.0:
-            raise SystemExit(f"--gamma must be in (0, 1), got {gamma}")
-        infos["ppo"]["gamma"] = gamma
-        changed["gamma"] = gamma
+    for name, value in (ppo or {}).items():
+        if name not in PPOConfig.__dataclass_fields__:
+            raise SystemExit(f"--ppo {name}: not a PPOConfig field")
+        infos["ppo"][name] = value
+        changed[name] = value
     current = infos["task_config"]["privileges"]
     if demo_steps is not None:
         current["pregrasp_demo_steps"] = list(demo_steps)
@@ -93,12 +95,12 @@ def main() -> None:
     parser.add_argument("src", type=Path)
     parser.add_argument("dst", type=Path)
     parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
-    parser.add_argument("--gamma", type=float, default=None, help="PPO's discount per step")
     parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
     parser.add_argument("--privilege", type=_name_value, action="append", default=[])
+    parser.add_argument("--ppo", type=_name_value, action="append", default=[])
     args = parser.parse_args()
     changed = branch(
-        args.src, args.dst, args.stage_3, args.gamma, args.demo_steps, dict(args.privilege)
+        args.src, args.dst, args.stage_3, args.demo_steps, dict(args.privilege), dict(args.ppo)
     )
     print(json.dumps(changed))
 

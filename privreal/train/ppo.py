@@ -2,6 +2,8 @@
 
 import dataclasses
 
+from privreal.errors import BadInput
+
 
 @dataclasses.dataclass(frozen=True)
 class PPOConfig:
@@ -22,6 +24,18 @@ class PPOConfig:
     gamma: float = 0.99
     lam: float = 0.95
     init_std: float = 0.5  # absolute pose targets: std 1 clips a third of samples to the box faces
+    # rl_games' bounds loss on the mean TCP moves (the first six actions), beyond the env's
+    # clip at 1 (privreal.train.bounded): 0 leaves rsl-rl's plain Gaussian. Not the gripper,
+    # whose action is its sign: at its std of 1.12 a mean at 1 would flip it on a fifth of
+    # the samples.
+    action_bound_loss: float = 0.0
+
+    def __post_init__(self):
+        if not 0.0 < self.gamma < 1.0 or self.action_bound_loss < 0.0:
+            raise BadInput(
+                f"gamma {self.gamma} must be in (0, 1) and action_bound_loss "
+                f"{self.action_bound_loss} >= 0"
+            )
 
     def runner_cfg(self) -> dict:
         """The dict OnPolicyRunner takes."""
@@ -50,10 +64,17 @@ class PPOConfig:
             },
             "actor": {
                 **model,
-                "distribution_cfg": {
-                    "class_name": "GaussianDistribution",
-                    "init_std": self.init_std,
-                },
+                "distribution_cfg": self._distribution_cfg(),
             },
             "critic": dict(model),
+        }
+
+    def _distribution_cfg(self) -> dict:
+        if not self.action_bound_loss:
+            return {"class_name": "GaussianDistribution", "init_std": self.init_std}
+        return {
+            "class_name": "privreal.train.bounded:BoundedGaussian",
+            "init_std": self.init_std,
+            "bound_loss_coef": self.action_bound_loss,
+            "bounded_dims": list(range(6)),
         }

@@ -1,0 +1,49 @@
+"""A Gaussian policy head whose mean is kept within the env's action clip.
+
+The env clips every action to [-1, 1] (`ControlConfig`). Where the policy's mean lies well
+beyond the clip, every sample is clipped to the same action: the outcome no longer depends
+on the sample, PPO's gradient on that mean is noise, and the dimension stops exploring. In
+stage 3 the push-grasp policy's mean motion lay beyond the clip in 0.38-0.63 of the steps
+of its pre-grasp starts, per dimension, and beyond 1.5 (2-4 std) in 0.13-0.53
+(docs/RESULTS.md, section 19). rl_games' bounds loss (IsaacGymEnvs) pulls such a mean back:
+coef * mean over samples of sum over the bounded dimensions of relu(|mean| - bound)^2.
+"""
+
+import torch
+from rsl_rl.modules.distribution import GaussianDistribution
+
+
+class BoundedGaussian(GaussianDistribution):
+    """rsl-rl's GaussianDistribution plus the bounds loss on the dimensions `bounded_dims`.
+
+    The loss enters as its gradient, added by a hook on the mean (B, output_dim) to whatever
+    gradient PPO's loss sends through it: PPO's loss reaches the mean once, through the
+    log-probability, so this is the gradient of PPO's loss plus the bounds loss. Samples,
+    log-probabilities and the saved parameters are the Gaussian's.
+    """
+
+    def __init__(
+        self,
+        output_dim: int,
+        bound_loss_coef: float,
+        bounded_dims: list[int],
+        bound: float = 1.0,
+        **gaussian,
+    ) -> None:
+        super().__init__(output_dim, **gaussian)
+        self.bound_loss_coef = bound_loss_coef
+        self.bound = bound
+        mask = torch.zeros(output_dim)
+        mask[list(bounded_dims)] = 1.0
+        self.register_buffer("bounded_mask", mask, persistent=False)  # old checkpoints load
+
+    def bound_loss_grad(self, mean: torch.Tensor) -> torch.Tensor:
+        """(B, output_dim): d(bounds loss)/d(mean)."""
+        excess = (mean - self.bound).clamp(min=0.0) - (-mean - self.bound).clamp(min=0.0)
+        return 2.0 * self.bound_loss_coef * excess * self.bounded_mask / mean.shape[0]
+
+    def update(self, mlp_output: torch.Tensor) -> None:
+        super().update(mlp_output)
+        if mlp_output.requires_grad and self.bound_loss_coef:
+            extra = self.bound_loss_grad(mlp_output.detach())
+            mlp_output.register_hook(lambda grad: grad + extra)

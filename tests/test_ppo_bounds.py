@@ -1,0 +1,61 @@
+"""The bounds loss on the policy's mean (privreal.train.bounded) and the PPO settings."""
+
+import pytest
+import torch
+from rsl_rl.models import MLPModel
+from rsl_rl.modules.distribution import GaussianDistribution
+from tensordict import TensorDict
+
+from privreal.errors import BadInput
+from privreal.train.bounded import BoundedGaussian
+from privreal.train.ppo import PPOConfig
+
+
+def test_the_hook_adds_the_bounds_loss_gradient_to_the_log_probability_gradient():
+    """coef 0.5, dims 0 and 1 bounded at 1, a batch of two: d/dmean of coef * mean over the
+    batch of relu(|mean| - 1)^2 is 0.5 * excess; dim 2 (not bounded) and means inside the
+    bound get only the log-probability's gradient."""
+    mean = torch.tensor([[2.0, -1.5, 3.0], [0.5, 0.2, -4.0]])
+    actions = torch.tensor([[1.0, -1.0, 1.0], [0.0, 0.0, 0.0]])
+    grads = []
+    for dist in (
+        GaussianDistribution(3, init_std=0.4),
+        BoundedGaussian(3, bound_loss_coef=0.5, bounded_dims=[0, 1], init_std=0.4),
+    ):
+        m = mean.clone().requires_grad_(True)
+        dist.update(m)
+        dist.log_prob(actions).sum().backward()
+        grads.append(m.grad)
+    expected = torch.tensor([[0.5 * 1.0, 0.5 * -0.5, 0.0], [0.0, 0.0, 0.0]])
+    torch.testing.assert_close(grads[1] - grads[0], expected)
+
+
+def test_no_gradient_no_hook_and_the_samples_are_the_gaussians():
+    dist = BoundedGaussian(2, bound_loss_coef=1.0, bounded_dims=[0, 1], init_std=0.3)
+    with torch.inference_mode():
+        dist.update(torch.tensor([[5.0, -5.0]]))
+        torch.manual_seed(0)
+        sample = dist.sample()
+    torch.manual_seed(0)
+    plain = torch.normal(torch.tensor([[5.0, -5.0]]), 0.3)
+    torch.testing.assert_close(sample, plain)
+
+
+def test_a_plain_gaussian_actor_loads_into_a_bounded_one_and_acts_the_same():
+    """Branching a checkpoint onto the bounds loss keeps its weights and its policy."""
+    obs = TensorDict({"policy": torch.randn(4, 5)}, batch_size=[4])
+    actors = []
+    for ppo in (PPOConfig(), PPOConfig(action_bound_loss=0.1)):
+        cfg = ppo.runner_cfg()["actor"]
+        kwargs = {k: v for k, v in cfg.items() if k != "class_name"}
+        actors.append(MLPModel(obs, {"actor": ["policy"]}, "actor", 9, **kwargs))
+    assert isinstance(actors[1].distribution, BoundedGaussian)
+    actors[1].load_state_dict(actors[0].state_dict(), strict=True)
+    with torch.inference_mode():
+        torch.testing.assert_close(actors[1](obs), actors[0](obs))
+
+
+@pytest.mark.parametrize("field", [{"gamma": 1.0}, {"gamma": 0.0}, {"action_bound_loss": -0.1}])
+def test_ppo_config_refuses_a_discount_outside_0_1_and_a_negative_bounds_loss(field):
+    with pytest.raises(BadInput, match="must be in"):
+        PPOConfig(**field)
