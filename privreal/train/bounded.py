@@ -3,10 +3,11 @@
 The env clips every action to [-1, 1] (`ControlConfig`). Where the policy's mean lies well
 beyond the clip, every sample is clipped to the same action: the outcome no longer depends
 on the sample, PPO's gradient on that mean is noise, and the dimension stops exploring. In
-stage 3 the push-grasp policy's mean motion lay beyond the clip in 0.38-0.63 of the steps
-of its pre-grasp starts, per dimension, and beyond 1.5 (2-4 std) in 0.13-0.53
-(docs/RESULTS.md, section 19). rl_games' bounds loss (IsaacGymEnvs) pulls such a mean back:
-coef * mean over samples of sum over the bounded dimensions of relu(|mean| - bound)^2.
+stage 3 the push-grasp policy's mean motion lay beyond the clip in 0.37-0.63 of the steps
+of its pre-grasp starts, per dimension, and beyond 1.5 (1-5 std) in 0.14-0.53
+(`scripts/action_saturation.py`, docs/RESULTS.md section 19). rl_games' bounds loss (as
+IsaacGymEnvs trains with it) pulls such a mean back: coef * mean over samples of sum over
+the bounded dimensions of relu(|mean| - bound)^2.
 """
 
 import torch

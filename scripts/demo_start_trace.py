@@ -1,0 +1,125 @@
+"""What a checkpoint's deterministic policy does from demo starts, in stage 3.
+
+    python scripts/demo_start_trace.py CHECKPOINT --demo-steps LO HI [--episodes 128]
+        [--seed 3]
+
+Every episode starts at a state of the scripted push-turn-grasp rollouts from control steps
+[LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), and runs to its end. Printed as one JSON
+object: success; the TCP's median displacement (x, y, z; cm) and the box's median y travel
+(cm, + toward the table edge) after 5, 10, 20 and 30 steps; the mean action of the first 10
+steps (x, y, z moves, before the env's clip to [-1, 1]); and the episodes the reflex ended,
+by which contact was pressing (the robot on the table, or the hand on the box: the one above
+`reflex_force_n` in more of the four steps before), with the rollout step (start step plus
+episode step), the TCP's height above the table (cm) and the hand's tilt from pointing down
+(deg) at the last step before the reflex, as medians and ranges.
+"""
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from privreal.sim.scene import TABLE_TOP_Z
+from privreal.tasks.env import BoxEnv
+from privreal.train import checkpoint
+
+AFTER_STEPS = (5, 10, 20, 30)
+
+
+def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> dict:
+    ckpt = checkpoint.load(path)
+    cfg = checkpoint.task_config_of(ckpt)
+    pc = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        pregrasp_demo_episodes=cfg.privileges.pregrasp_demo_episodes or 64,
+        pregrasp_demo_share=1.0,
+        pregrasp_demo_steps=demo_steps,
+        pregrasp_demo_keep_share=0.0,
+    )
+    cfg = cfg.replace(privileges=pc)
+    policy = checkpoint.policy_from_checkpoint(ckpt)
+    env = BoxEnv(cfg, episodes, seed=seed, help_starts=True)
+    env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
+    env.reset(np.arange(episodes))
+    start_step = env.demo_step.copy()
+    limit = cfg.control.reflex_force_n
+    obs, _ = env.observe()
+    tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
+    active = np.ones(episodes, dtype=bool)
+    success = np.zeros(episodes, dtype=bool)
+    table_press, hand_press = np.zeros((2, episodes, 4), dtype=bool)  # the last 4 steps
+    displacement, first_moves, reflexes = {}, [], []
+    for t in range(env.max_steps):
+        action = policy(obs)
+        if t < 10:
+            first_moves.append(action[:, :3])
+        height = env.tcp_pos()[:, 2] - TABLE_TOP_Z
+        tilt = env._site_xmat[:, env._tcp_site, 8].copy()  # z of the TCP's z axis (a view)
+        result = env.step(action)
+        obs = result.obs
+        success |= result.success & active
+        for i in np.flatnonzero(result.reflex & active):
+            on_table, on_box = table_press[i].sum(), hand_press[i].sum()
+            reflexes.append(
+                {
+                    "by": "table" if on_table >= on_box else "box",
+                    "rollout_step": int(start_step[i] + t + 1),
+                    "tcp_height_cm": float(height[i] * 100),
+                    "tilt_deg": float(np.degrees(np.arccos(np.clip(-tilt[i], -1, 1)))),
+                }
+            )
+        active &= ~(result.terminated | result.truncated)
+        table_press = np.roll(table_press, 1, axis=1)
+        hand_press = np.roll(hand_press, 1, axis=1)
+        table_press[:, 0] = np.abs(env.robot_table_contact()).max(axis=1) > limit
+        hand_press[:, 0] = np.abs(env.hand_object_contact()[1]).max(axis=1) > limit
+        if t + 1 in AFTER_STEPS:
+            tcp_moved = np.median(env.tcp_pos()[active] - tcp0[active], axis=0)
+            box_dy = np.median(env.object_pos()[active, 1] - box0[active, 1])
+            displacement[t + 1] = {
+                "tcp_cm": np.round(tcp_moved * 100, 1).tolist(),
+                "box_dy_cm": round(float(box_dy) * 100, 1),
+                "live": int(active.sum()),
+            }
+        if not active.any():
+            break
+
+    def spread(key: str, by: str) -> list[float] | None:
+        values = [r[key] for r in reflexes if r["by"] == by]
+        if not values:
+            return None
+        return [round(float(np.percentile(values, q)), 1) for q in (0, 50, 100)]
+
+    return {
+        "demo_steps": list(demo_steps),
+        "episodes": episodes,
+        "success": float(success.mean()),
+        "after_steps": displacement,
+        "first_10_steps_mean_move_action": np.round(np.mean(first_moves, axis=(0, 1)), 2).tolist(),
+        "reflex": {
+            by: {
+                "episodes": sum(r["by"] == by for r in reflexes),
+                "rollout_step_min_median_max": spread("rollout_step", by),
+                "tcp_height_cm": spread("tcp_height_cm", by),
+                "tilt_deg": spread("tilt_deg", by),
+            }
+            for by in ("table", "box")
+        },
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("--demo-steps", type=int, nargs=2, required=True, metavar=("LO", "HI"))
+    parser.add_argument("--episodes", type=int, default=128)
+    parser.add_argument("--seed", type=int, default=3)
+    args = parser.parse_args()
+    print(json.dumps(trace(args.checkpoint, tuple(args.demo_steps), args.episodes, args.seed)))
+
+
+if __name__ == "__main__":
+    main()
