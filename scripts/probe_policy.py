@@ -10,10 +10,10 @@ open further off, in stage 2 "setback" (the hand at the edge, the box set back),
 stages 2 and 3 "push" (the hand pointing down behind the box's -y face; "short" where the
 box's +y face starts within 10 cm of the table edge, else "long") and "demo" (a state along
 a scripted push-turn-grasp, by its control step in that rollout in bins of `--demo-bin`
-steps, from the window the checkpoint trained at last or `--demo-steps`: in the 17 rollouts the
-box starts moving at steps 68-72 and is 0.62-1.00 of its way pushed by step 100, 0.98-1.00
-by 125; the hand then backs off, rises, turns back beyond the edge, goes down, in, closes
-and lifts, succeeding at steps 282-323).
+steps, from the window the checkpoint trained at last or `--demo-steps`, none from the keep
+share's steps past it: in the 17 rollouts the box starts moving at steps 68-72 and is
+0.62-1.00 of its way pushed by step 100, 0.98-1.00 by 125; the hand then backs off, rises,
+turns back beyond the edge, goes down, in, closes and lifts, succeeding at steps 282-323).
 Per kind: success, box lifted (lowest corner 4 cm up), fingers closed at some point, the
 median closest TCP-to-box distance, the hand low behind the box at some point (the TCP
 behind the -y face, within the box's x extent, at most 2 cm above its top, the box level on
@@ -80,7 +80,9 @@ def probe(
         )
         cfg = cfg.replace(privileges=pc)
     steps = demo_steps or ckpt["infos"]["curriculum"]["state"]["demo_steps"]
-    pc = dataclasses.replace(cfg.privileges, pregrasp_demo_steps=steps and tuple(steps))
+    pc = dataclasses.replace(
+        cfg.privileges, pregrasp_demo_steps=steps and tuple(steps), pregrasp_demo_keep_share=0.0
+    )
     cfg = cfg.replace(privileges=pc)
     policy = checkpoint.policy_from_checkpoint(ckpt)
     out = {}
