@@ -74,8 +74,9 @@ class Curriculum:
         return sum(self._window) / len(self._window) if self._window else None
 
     def record(self, successes: list[bool], versions: list[int], demo: bool = False) -> None:
-        """Add finished episodes from ordinary starts (or, `demo`, from demo starts); those
-        started under an older state are ignored."""
+        """Add finished episodes from ordinary starts (or, `demo`, from demo starts: the
+        trainer gives those from the window's front half); those started under an older
+        state are ignored."""
         window = self._demo_window if demo else self._window
         for ok, version in zip(successes, versions, strict=True):
             if version == self.state.version:
