@@ -11,7 +11,8 @@ steps (x, y, z moves, before the env's clip to [-1, 1]); and the episodes the re
 by which contact was pressing (the robot on the table, or the hand on the box: the one above
 `reflex_force_n` in more of the four steps before), with the rollout step (start step plus
 episode step), the TCP's height above the table (cm) and the hand's tilt from pointing down
-(deg) at the last step before the reflex, as medians and ranges.
+(deg) at the last step before the reflex, as medians and ranges, and the median over those
+episodes of the hand's force on the box (x, y, z; N, world; median of the four steps).
 """
 
 import argparse
@@ -51,6 +52,7 @@ def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> 
     active = np.ones(episodes, dtype=bool)
     success = np.zeros(episodes, dtype=bool)
     table_press, hand_press = np.zeros((2, episodes, 4), dtype=bool)  # the last 4 steps
+    hand_force = np.zeros((episodes, 4, 3))  # the hand's force on the box, N, world
     displacement, first_moves, reflexes = {}, [], []
     for t in range(env.max_steps):
         action = policy(obs)
@@ -69,11 +71,14 @@ def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> 
                     "rollout_step": int(start_step[i] + t + 1),
                     "tcp_height_cm": float(height[i] * 100),
                     "tilt_deg": float(np.degrees(np.arccos(np.clip(-tilt[i], -1, 1)))),
+                    "hand_force_n": np.median(hand_force[i], axis=0),
                 }
             )
         active &= ~(result.terminated | result.truncated)
         table_press = np.roll(table_press, 1, axis=1)
         hand_press = np.roll(hand_press, 1, axis=1)
+        hand_force = np.roll(hand_force, 1, axis=1)
+        hand_force[:, 0] = env.hand_object_contact()[1]
         table_press[:, 0] = np.abs(env.robot_table_contact()).max(axis=1) > limit
         hand_press[:, 0] = np.abs(env.hand_object_contact()[1]).max(axis=1) > limit
         if t + 1 in AFTER_STEPS:
@@ -105,6 +110,11 @@ def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> 
                 "rollout_step_min_median_max": spread("rollout_step", by),
                 "tcp_height_cm": spread("tcp_height_cm", by),
                 "tilt_deg": spread("tilt_deg", by),
+                "median_hand_force_on_box_n": np.round(
+                    np.median([r["hand_force_n"] for r in reflexes if r["by"] == by], axis=0), 1
+                ).tolist()
+                if any(r["by"] == by for r in reflexes)
+                else None,
             }
             for by in ("table", "box")
         },
