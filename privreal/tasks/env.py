@@ -375,12 +375,12 @@ class BoxEnv:
         from its start on), with the box size, mass, friction and actuator gains of the
         demonstration's draw, at rest."""
         d = self._demos
-        keep = self.rng.random(len(sel)) < self.cfg.privileges.pregrasp_demo_keep_share
-        k = np.where(
-            keep,
-            self._demo_keep_rows[self.rng.integers(len(self._demo_keep_rows), size=len(sel))],
-            self._demo_rows[self.rng.integers(len(self._demo_rows), size=len(sel))],
-        )
+        k = self._demo_rows[self.rng.integers(len(self._demo_rows), size=len(sel))]
+        share = self.cfg.privileges.pregrasp_demo_keep_share
+        if share:  # without one, the draws are those of the runs before the keep share
+            keep = np.flatnonzero(self.rng.random(len(sel)) < share)
+            rows = self._demo_keep_rows
+            k[keep] = rows[self.rng.integers(len(rows), size=len(keep))]
         self._set_object_params(sel, d.half_size[k], d.mass_kg[k], d.friction_scale[k])
         self._set_gains(sel, d.gain_scale[k])
         self._qpos[sel] = d.qpos[k]
