@@ -1,18 +1,26 @@
 """What a checkpoint's deterministic policy does from demo starts, in stage 3.
 
     python scripts/demo_start_trace.py CHECKPOINT --demo-steps LO HI [--episodes 128]
-        [--seed 3]
+        [--seed 3] [--hold-steps STEPS --hold-dims D ... [--hold-until-overhang M]]
 
 Every episode starts at a state of the scripted push-turn-grasp rollouts from control steps
 [LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), and runs to its end. Printed as one JSON
 object: success; the TCP's median displacement (x, y, z; cm) and the box's median y travel
 (cm, + toward the table edge) after 5, 10, 20 and 30 steps; the mean action of the first 10
-steps (x, y, z moves, before the env's clip to [-1, 1]); and the episodes the reflex ended,
-by which contact was pressing (the robot on the table, or the hand on the box: the one above
-`reflex_force_n` in more of the four steps before), with the rollout step (start step plus
-episode step), the TCP's height above the table (cm) and the hand's tilt from pointing down
-(deg) at the last step before the reflex, as medians and ranges, and the median over those
-episodes of the hand's force on the box (x, y, z; N, world; median of the four steps).
+steps (x, y, z moves, and the turns about x, y, z; before the env's clip to [-1, 1]); the
+share of episodes ended by the box falling off the table (or a diverged simulation); and the
+episodes the reflex ended, by which contact was pressing (the robot on the table, or the hand
+on the box: the one above `reflex_force_n` in more of the four steps before), with the rollout
+step (start step plus episode step), the TCP's height above the table (cm) and the hand's tilt
+from pointing down (deg) at the last step before the reflex, as medians and ranges, and the
+median over those episodes of the hand's force on the box (x, y, z; N, world; median of the
+four steps).
+`--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
+steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
+replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
+that whether the hand's rise or its turn is what ends the push can be measured. With
+`--hold-until-overhang M` an episode's hold ends early, once its box overhangs the table's +y
+edge by M (m, the box's yaw ignored; the script pushes to 0.04).
 """
 
 import argparse
@@ -29,7 +37,15 @@ from privreal.train import checkpoint
 AFTER_STEPS = (5, 10, 20, 30)
 
 
-def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> dict:
+def trace(
+    path: Path,
+    demo_steps: tuple[int, int],
+    episodes: int,
+    seed: int,
+    hold_steps: int = 0,
+    hold_dims: tuple[int, ...] = (),
+    hold_until_overhang_m: float = np.inf,
+) -> dict:
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
     pc = dataclasses.replace(
@@ -54,15 +70,22 @@ def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> 
     table_press, hand_press = np.zeros((2, episodes, 4), dtype=bool)  # the last 4 steps
     hand_force = np.zeros((episodes, 4, 3))  # the hand's force on the box, N, world
     displacement, first_moves, reflexes = {}, [], []
+    edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
+    holding = np.ones(episodes, dtype=bool)
+    fell = np.zeros(episodes, dtype=int)
     for t in range(env.max_steps):
         action = policy(obs)
         if t < 10:
-            first_moves.append(action[:, :3])
+            first_moves.append(action[:, :6].copy())
+        holding &= env.object_pos()[:, 1] + env.half_size[:, 1] - edge < hold_until_overhang_m
+        if t < hold_steps:
+            action[np.ix_(holding, list(hold_dims))] = 0.0
         height = env.tcp_pos()[:, 2] - TABLE_TOP_Z
         tilt = env._site_xmat[:, env._tcp_site, 8].copy()  # z of the TCP's z axis (a view)
         result = env.step(action)
         obs = result.obs
         success |= result.success & active
+        fell += result.terminated & ~result.reflex & active
         for i in np.flatnonzero(result.reflex & active):
             on_table, on_box = table_press[i].sum(), hand_press[i].sum()
             reflexes.append(
@@ -101,9 +124,20 @@ def trace(path: Path, demo_steps: tuple[int, int], episodes: int, seed: int) -> 
     return {
         "demo_steps": list(demo_steps),
         "episodes": episodes,
+        "hold": {
+            "steps": hold_steps,
+            "dims": list(hold_dims),
+            "until_overhang_m": None if np.isinf(hold_until_overhang_m) else hold_until_overhang_m,
+        },
         "success": float(success.mean()),
+        "box_fell": float(fell.mean()),
         "after_steps": displacement,
-        "first_10_steps_mean_move_action": np.round(np.mean(first_moves, axis=(0, 1)), 2).tolist(),
+        "first_10_steps_mean_move_action": np.round(
+            np.mean(first_moves, axis=(0, 1))[:3], 2
+        ).tolist(),
+        "first_10_steps_mean_turn_action": np.round(
+            np.mean(first_moves, axis=(0, 1))[3:], 2
+        ).tolist(),
         "reflex": {
             by: {
                 "episodes": sum(r["by"] == by for r in reflexes),
@@ -127,8 +161,20 @@ def main() -> None:
     parser.add_argument("--demo-steps", type=int, nargs=2, required=True, metavar=("LO", "HI"))
     parser.add_argument("--episodes", type=int, default=128)
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--hold-steps", type=int, default=0, metavar="STEPS")
+    parser.add_argument("--hold-dims", type=int, nargs="+", default=[], metavar="D")
+    parser.add_argument("--hold-until-overhang", type=float, default=np.inf, metavar="M")
     args = parser.parse_args()
-    print(json.dumps(trace(args.checkpoint, tuple(args.demo_steps), args.episodes, args.seed)))
+    result = trace(
+        args.checkpoint,
+        tuple(args.demo_steps),
+        args.episodes,
+        args.seed,
+        args.hold_steps,
+        tuple(args.hold_dims),
+        args.hold_until_overhang,
+    )
+    print(json.dumps(result))
 
 
 if __name__ == "__main__":
