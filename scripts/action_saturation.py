@@ -27,6 +27,8 @@ def saturation(path: Path, stage: int, episodes: int, steps: int, seed: int) -> 
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
     window = ckpt["infos"]["curriculum"]["state"]["demo_steps"]
+    if checkpoint.ppo_config_of(ckpt).action_distribution != "gaussian":
+        raise SystemExit(f"{path} has a beta head: its mean lies within the clip by construction")
     policy = checkpoint.policy_from_checkpoint(ckpt)
     std = ckpt["actor_state_dict"]["distribution.std_param"].numpy().astype(float)
     out = {"iteration": ckpt["infos"]["iteration"], "std": np.round(std, 3).tolist()}

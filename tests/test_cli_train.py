@@ -98,6 +98,7 @@ def test_checkpoint_rebuilds_the_same_env(trained):
         ["train", "--num-envs", "0"],
         ["train", "--iterations", "-1"],
         ["train", "--threads", "0"],
+        ["train", "--action-distribution", "tanh"],
         ["train", "--out", "/proc/privreal-cannot-write-here"],
         ["train", "--resume", "/nonexistent/checkpoint.pt"],
         ["play", "/nonexistent/checkpoint.pt"],
@@ -106,6 +107,43 @@ def test_checkpoint_rebuilds_the_same_env(trained):
 def test_bad_input_is_one_line_exit_2(args, tmp_path):
     result = run(*args)
     assert_bad_input(result)
+
+
+def test_a_beta_head_trains_plays_and_keeps_its_actions_inside_the_clip(tmp_path, trained):
+    """`--action-distribution beta` trains a run whose checkpoint records the head and whose
+    deterministic actions lie within the env's clip; a resume may not change the head."""
+    import numpy as np
+
+    from privreal.tasks.env import BoxEnv
+    from privreal.train import checkpoint
+
+    out = tmp_path / "beta"
+    args = ["--num-envs", "8", "--iterations", "2", "--eval-interval", "1", "--out", str(out)]
+    result = run("train", *args, "--action-distribution", "beta")
+    assert result.returncode == 0, result.stderr
+    ckpt = checkpoint.load(out / "checkpoint.pt")
+    assert checkpoint.ppo_config_of(ckpt).action_distribution == "beta"
+    assert "distribution.std_param" not in ckpt["actor_state_dict"]
+    env = BoxEnv(checkpoint.task_config_of(ckpt), 8, seed=1)
+    env.reset(np.arange(8))
+    obs, _ = env.observe()
+    action = checkpoint.policy_from_checkpoint(ckpt)(obs * 100.0)  # far outside the data
+    assert action.shape == (8, 9) and np.all(np.abs(action) <= 1.0)
+    played = run("play", str(out / "checkpoint.pt"), "--episodes", "2", "--json")
+    assert played.returncode == 0, played.stderr
+    assert json.loads(played.stdout)["episodes"] == 2
+    for resume in (out, trained):
+        refused = run(
+            "train",
+            "--resume",
+            str(resume / "checkpoint.pt"),
+            "--action-distribution",
+            "beta",
+            "--out",
+            str(tmp_path / "again"),
+        )
+        assert_bad_input(refused)
+    assert not (tmp_path / "again").exists()
 
 
 def test_corrupt_or_foreign_checkpoints_are_refused(tmp_path, trained):

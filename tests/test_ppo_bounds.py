@@ -1,4 +1,5 @@
-"""The bounds loss on the policy's mean (privreal.train.bounded) and the PPO settings."""
+"""The bounds loss on the policy's mean (privreal.train.bounded), the beta head and the PPO
+settings."""
 
 import pytest
 import torch
@@ -58,4 +59,47 @@ def test_a_plain_gaussian_actor_loads_into_a_bounded_one_and_acts_the_same():
 @pytest.mark.parametrize("field", [{"gamma": 1.0}, {"gamma": 0.0}, {"action_bound_loss": -0.1}])
 def test_ppo_config_refuses_a_discount_outside_0_1_and_a_negative_bounds_loss(field):
     with pytest.raises(BadInput, match="must be in"):
+        PPOConfig(**field)
+
+
+def test_a_beta_head_keeps_samples_and_means_inside_the_clip_and_its_gradient_alive():
+    """Raw outputs of +-50 (a Gaussian mean there is clipped on every sample): alpha =
+    softplus(50) + 1 = 51 and beta = softplus(-50) + 1 = 1, so the mean on [-1, 1] is
+    2 x 51/52 - 1 = 50/52; every sample lies within [-1, 1], and the log-probability of an
+    action well inside still has a finite, nonzero gradient at those raw outputs."""
+    obs = TensorDict({"policy": torch.randn(64, 5)}, batch_size=[64])
+    cfg = PPOConfig(action_distribution="beta").runner_cfg()["actor"]
+    actor = MLPModel(
+        obs,
+        {"actor": ["policy"]},
+        "actor",
+        9,
+        **{k: v for k, v in cfg.items() if k != "class_name"},
+    )
+    last = actor.mlp[-2]  # Linear(64, 2 x 9): alpha's raw outputs, then beta's
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.copy_(torch.cat([torch.full((9,), 50.0), torch.full((9,), -50.0)]))
+    with torch.inference_mode():
+        mean = actor(obs)
+        actor(obs, stochastic_output=True)
+        samples = actor.distribution.sample()
+    torch.testing.assert_close(mean, torch.full((64, 9), 50.0 / 52.0))
+    assert torch.all(samples >= -1.0) and torch.all(samples <= 1.0)
+    raw = torch.cat([torch.full((1, 1, 9), 50.0), torch.full((1, 1, 9), -50.0)], dim=1)
+    raw.requires_grad_(True)
+    actor.distribution.update(raw)
+    actor.distribution.log_prob(torch.full((1, 9), 0.5)).sum().backward()
+    assert torch.all(torch.isfinite(raw.grad)) and torch.all(raw.grad[0, 0] != 0)
+
+
+@pytest.mark.parametrize(
+    ("field", "message"),
+    [
+        ({"action_distribution": "tanh"}, "give gaussian or beta"),
+        ({"action_distribution": "beta", "action_bound_loss": 0.1}, "bounded already"),
+    ],
+)
+def test_ppo_config_refuses_an_unknown_head_and_a_bounds_loss_on_a_beta_head(field, message):
+    with pytest.raises(BadInput, match=message):
         PPOConfig(**field)

@@ -30,11 +30,24 @@ def train_command(
     threads: int = typer.Option(
         2, help="Physics threads: 2 for one run on 2 cores, 1 each for two runs side by side."
     ),
+    action_distribution: str | None = typer.Option(
+        None,
+        help="The policy's head: gaussian (default) or beta (bounded to the env's action clip). "
+        "A resume keeps its checkpoint's.",
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
 ) -> None:
     """Train a policy with rsl-rl PPO and the privileged-action curriculum."""
+    from privreal.errors import BadInput
     from privreal.tasks.config import task_config
+    from privreal.train.ppo import PPOConfig
     from privreal.train.trainer import TrainSettings, train
+
+    if action_distribution is not None and resume is not None:
+        raise BadInput(
+            "--action-distribution applies to a new run; a resume keeps its checkpoint's head"
+        )
+    ppo = PPOConfig(action_distribution=action_distribution or "gaussian")
 
     task_config(task)  # validates the task name before anything is built
     from privreal.curriculum import Curriculum
@@ -52,6 +65,7 @@ def train_command(
             eval_interval=eval_interval,
             pregrasp_start_fraction=pregrasp_fraction,
             nthread=threads,
+            ppo=ppo,
         )
     )
     if json_out:

@@ -29,12 +29,26 @@ class PPOConfig:
     # whose action is its sign: at its std of 1.12 a mean at 1 would flip it on a fifth of
     # the samples.
     action_bound_loss: float = 0.0
+    # "gaussian" (rsl-rl's, state-independent std from init_std) or "beta": rsl-rl's Beta
+    # head, its samples within the env's clip [-1, 1] by construction, so no mean lies beyond
+    # the clip (docs/RESULTS.md, sections 19-20); init_std and the bounds loss do not apply.
+    # The head's shape differs, so a Gaussian checkpoint cannot resume as a Beta one.
+    action_distribution: str = "gaussian"
 
     def __post_init__(self):
         if not 0.0 < self.gamma < 1.0 or self.action_bound_loss < 0.0:
             raise BadInput(
                 f"gamma {self.gamma} must be in (0, 1) and action_bound_loss "
                 f"{self.action_bound_loss} >= 0"
+            )
+        if self.action_distribution not in ("gaussian", "beta"):
+            raise BadInput(
+                f"action_distribution {self.action_distribution!r}: give gaussian or beta"
+            )
+        if self.action_distribution == "beta" and self.action_bound_loss:
+            raise BadInput(
+                "action_bound_loss bounds a Gaussian mean; a beta head is bounded already: "
+                "set it to 0"
             )
 
     def runner_cfg(self) -> dict:
@@ -70,6 +84,8 @@ class PPOConfig:
         }
 
     def _distribution_cfg(self) -> dict:
+        if self.action_distribution == "beta":
+            return {"class_name": "BetaDistribution", "action_range": (-1.0, 1.0)}
         if not self.action_bound_loss:
             return {"class_name": "GaussianDistribution", "init_std": self.init_std}
         return {
