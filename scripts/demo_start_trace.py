@@ -1,20 +1,23 @@
-"""What a checkpoint's deterministic policy does from demo starts, in stage 3.
+"""What a checkpoint's deterministic policy does from demo or ordinary starts.
 
-    python scripts/demo_start_trace.py CHECKPOINT --demo-steps LO HI [--episodes 128]
-        [--seed 3] [--hold-steps STEPS --hold-dims D ... [--hold-until-overhang M]]
+    python scripts/demo_start_trace.py CHECKPOINT [--demo-steps LO HI] [--own-stage]
+        [--episodes 128] [--seed 3]
+        [--hold-steps STEPS --hold-dims D ... [--hold-until-overhang M]]
 
 Every episode starts at a state of the scripted push-turn-grasp rollouts from control steps
-[LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), and runs to its end. Printed as one JSON
+[LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), or without `--demo-steps` at an ordinary
+start, and runs to its end, in stage 3 or with `--own-stage` under the checkpoint's
+curriculum state (stage, Delta_R, alpha). Printed as one JSON
 object: success; the TCP's median displacement (x, y, z; cm) and the box's median y travel
 (cm, + toward the table edge) after 5, 10, 20 and 30 steps; the mean action of the first 10
 steps (x, y, z moves, and the turns about x, y, z; before the env's clip to [-1, 1]); the
 share of episodes ended by the box falling off the table (or a diverged simulation); and the
 episodes the reflex ended, by which contact was pressing (the robot on the table, or the hand
 on the box: the one above `reflex_force_n` in more of the four steps before), with the rollout
-step (start step plus episode step), the TCP's height above the table (cm) and the hand's tilt
-from pointing down (deg) at the last step before the reflex, as medians and ranges, and the
-median over those episodes of the hand's force on the box (x, y, z; N, world; median of the
-four steps).
+step (start step plus episode step; for an ordinary start the episode step), the TCP's height
+above the table (cm) and the hand's tilt from pointing down (deg) at the last step before the
+reflex, as medians and ranges, and the median over those episodes of the hand's force on the
+box (x, y, z; N, world; median of the four steps).
 `--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
 steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
 replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
@@ -39,18 +42,20 @@ AFTER_STEPS = (5, 10, 20, 30)
 
 def trace(
     path: Path,
-    demo_steps: tuple[int, int],
+    demo_steps: tuple[int, int] | None,
     episodes: int,
     seed: int,
+    own_stage: bool = False,
     hold_steps: int = 0,
     hold_dims: tuple[int, ...] = (),
     hold_until_overhang_m: float = np.inf,
 ) -> dict:
     ckpt = checkpoint.load(path)
     cfg = checkpoint.task_config_of(ckpt)
+    demo = demo_steps is not None
     pc = dataclasses.replace(
         cfg.privileges,
-        pregrasp_start_fraction=1.0,
+        pregrasp_start_fraction=float(demo),
         pregrasp_demo_episodes=cfg.privileges.pregrasp_demo_episodes or 64,
         pregrasp_demo_share=1.0,
         pregrasp_demo_steps=demo_steps,
@@ -58,10 +63,14 @@ def trace(
     )
     cfg = cfg.replace(privileges=pc)
     policy = checkpoint.policy_from_checkpoint(ckpt)
-    env = BoxEnv(cfg, episodes, seed=seed, help_starts=True)
-    env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
+    env = BoxEnv(cfg, episodes, seed=seed, help_starts=demo)
+    state = ckpt["infos"]["curriculum"]["state"]
+    if own_stage:
+        env.set_privileges(state["stage"], state["delta_r"], state["alpha"], 0)
+    else:
+        env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
     env.reset(np.arange(episodes))
-    start_step = env.demo_step.copy()
+    start_step = np.maximum(env.demo_step, 0)
     limit = cfg.control.reflex_force_n
     obs, _ = env.observe()
     tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
@@ -122,7 +131,8 @@ def trace(
         return [round(float(np.percentile(values, q)), 1) for q in (0, 50, 100)]
 
     return {
-        "demo_steps": list(demo_steps),
+        "demo_steps": list(demo_steps) if demo else None,
+        "stage": [state["stage"], state["delta_r"], state["alpha"]] if own_stage else 3,
         "episodes": episodes,
         "hold": {
             "steps": hold_steps,
@@ -158,7 +168,8 @@ def trace(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", type=Path)
-    parser.add_argument("--demo-steps", type=int, nargs=2, required=True, metavar=("LO", "HI"))
+    parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
+    parser.add_argument("--own-stage", action="store_true")
     parser.add_argument("--episodes", type=int, default=128)
     parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--hold-steps", type=int, default=0, metavar="STEPS")
@@ -167,9 +178,10 @@ def main() -> None:
     args = parser.parse_args()
     result = trace(
         args.checkpoint,
-        tuple(args.demo_steps),
+        args.demo_steps and tuple(args.demo_steps),
         args.episodes,
         args.seed,
+        args.own_stage,
         args.hold_steps,
         tuple(args.hold_dims),
         args.hold_until_overhang,
