@@ -16,8 +16,10 @@ episodes the reflex ended, by which contact was pressing (the robot on the table
 on the box: the one above `reflex_force_n` in more of the four steps before), with the rollout
 step (start step plus episode step; for an ordinary start the episode step), the TCP's height
 above the table (cm) and the hand's tilt from pointing down (deg) at the last step before the
-reflex, as medians and ranges, and the median over those episodes of the hand's force on the
-box (x, y, z; N, world; median of the four steps).
+reflex, as medians and ranges, the hand's geoms that touched the box at the last step it
+pressed above the limit (episodes per geom: "panda_hand body" is the housing), and the
+median over those episodes of the hand's force on the box (x, y, z; N, world; median of the
+four steps).
 `--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
 steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
 replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
@@ -27,13 +29,16 @@ edge by M (m, the box's yaw ignored; the script pushes to 0.04).
 """
 
 import argparse
+import collections
+import copy
 import dataclasses
 import json
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
-from privreal.sim.scene import TABLE_TOP_Z
+from privreal.sim.scene import HAND_BODIES, TABLE_TOP_Z
 from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
 
@@ -82,6 +87,9 @@ def trace(
     edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     holding = np.ones(episodes, dtype=bool)
     fell = np.zeros(episodes, dtype=int)
+    touching = [[] for _ in range(episodes)]  # hand geoms on the box, last step above limit
+    model = copy.deepcopy(env.model)  # given each env's box size for the contact query
+    data = mujoco.MjData(model)
     for t in range(env.max_steps):
         action = policy(obs)
         if t < 10:
@@ -104,6 +112,7 @@ def trace(
                     "tcp_height_cm": float(height[i] * 100),
                     "tilt_deg": float(np.degrees(np.arccos(np.clip(-tilt[i], -1, 1)))),
                     "hand_force_n": np.median(hand_force[i], axis=0),
+                    "hand_geoms": touching[i],
                 }
             )
         active &= ~(result.terminated | result.truncated)
@@ -113,6 +122,8 @@ def trace(
         hand_force[:, 0] = env.hand_object_contact()[1]
         table_press[:, 0] = np.abs(env.robot_table_contact()).max(axis=1) > limit
         hand_press[:, 0] = np.abs(env.hand_object_contact()[1]).max(axis=1) > limit
+        for i in np.flatnonzero(hand_press[:, 0] & active):
+            touching[i] = _hand_geoms_on_object(env, model, data, i)
         if t + 1 in AFTER_STEPS:
             tcp_moved = np.median(env.tcp_pos()[active] - tcp0[active], axis=0)
             box_dy = np.median(env.object_pos()[active, 1] - box0[active, 1])
@@ -154,6 +165,11 @@ def trace(
                 "rollout_step_min_median_max": spread("rollout_step", by),
                 "tcp_height_cm": spread("tcp_height_cm", by),
                 "tilt_deg": spread("tilt_deg", by),
+                "hand_geoms_on_box": dict(
+                    collections.Counter(
+                        g for r in reflexes if r["by"] == by for g in r["hand_geoms"]
+                    )
+                ),
                 "median_hand_force_on_box_n": np.round(
                     np.median([r["hand_force_n"] for r in reflexes if r["by"] == by], axis=0), 1
                 ).tolist()
@@ -163,6 +179,27 @@ def trace(
             for by in ("table", "box")
         },
     }
+
+
+def _hand_geoms_on_object(env: BoxEnv, m: mujoco.MjModel, data: mujoco.MjData, i: int) -> list[str]:
+    """The hand's geoms touching the object in env i: a geom's name, or its body's + " body"
+    (m: a copy of the env's model, given env i's box size here)."""
+    obj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "object")
+    m.geom_size[obj] = env.half_size[i]
+    m.geom_rbound[obj] = np.linalg.norm(env.half_size[i])
+    m.geom_aabb[obj, 3:] = env.half_size[i]
+    data.qpos[:] = env._qpos[i]
+    data.qvel[:] = env._qvel[i]
+    mujoco.mj_forward(m, data)
+    names = set()
+    for c in data.contact[: data.ncon]:
+        if obj not in (c.geom1, c.geom2):
+            continue
+        g = c.geom2 if c.geom1 == obj else c.geom1
+        body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
+        if body in HAND_BODIES:
+            names.add(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"{body} body")
+    return sorted(names)
 
 
 def main() -> None:
