@@ -141,6 +141,7 @@ def trace(
             return None
         return [round(float(np.percentile(values, q)), 1) for q in (0, 50, 100)]
 
+    first_means = np.round(np.mean(first_moves, axis=(0, 1)), 2)  # (6,) moves, turns
     return {
         "demo_steps": list(demo_steps) if demo else None,
         "stage": [state["stage"], state["delta_r"], state["alpha"]] if own_stage else 3,
@@ -153,12 +154,8 @@ def trace(
         "success": float(success.mean()),
         "box_fell": float(fell.mean()),
         "after_steps": displacement,
-        "first_10_steps_mean_move_action": np.round(
-            np.mean(first_moves, axis=(0, 1))[:3], 2
-        ).tolist(),
-        "first_10_steps_mean_turn_action": np.round(
-            np.mean(first_moves, axis=(0, 1))[3:], 2
-        ).tolist(),
+        "first_10_steps_mean_move_action": first_means[:3].tolist(),
+        "first_10_steps_mean_turn_action": first_means[3:].tolist(),
         "reflex": {
             by: {
                 "episodes": sum(r["by"] == by for r in reflexes),
