@@ -85,7 +85,7 @@ PUSH_ROT = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]) @ SIDE_GRASP_ROT
 HIGH_M = 0.22  # above the table, m: where the push-turn-grasp turns the hand
 
 
-def push_turn_grasp(env: BoxEnv) -> dict:
+def push_turn_grasp(env: BoxEnv, push_raise_m: float = 0.0) -> dict:
     """Run the push-turn-grasp script in env 0 (already reset) until its end or the episode's.
 
     From the env's start: turn to pointing down (fingers closed) at `HIGH_M` above the table
@@ -95,7 +95,9 @@ def push_turn_grasp(env: BoxEnv) -> dict:
     turns happen high: the hand is 20 cm long along its fingers' axis, and turning low it hit
     the table or swept over the box's top. Each move ends when the TCP is within 8 mm and
     0.05 rad of its target or after a step budget. It reads the box once per move and ignores
-    its yaw. Returns success (bool), the control steps used (to the success, if any), the
+    its yaw. It pushes with the TCP at the box's mid-height, raised by `push_raise_m` (the
+    hand's housing is 3.7 cm above the TCP: at mid-height it clears a 6 cm box by 0.7 cm).
+    Returns success (bool), the control steps used (to the success, if any), the
     box's overhang after the push (m) and `qpos` (T, nq): the full state before each step up
     to the first success (all steps if none), with `finger_target` (T,) m."""
     cfg = env.cfg
@@ -129,12 +131,13 @@ def push_turn_grasp(env: BoxEnv) -> dict:
     try:
         behind = box[1] - half_y - 0.04
         move((box[0], behind, high), PUSH_ROT, -1, 40)
-        move((box[0], behind, mid), PUSH_ROT, -1, 40)
+        push_z = mid + push_raise_m
+        move((box[0], behind, push_z), PUSH_ROT, -1, 40)
         push_to = edge + 0.04 - 2 * half_y - 0.026  # the TCP's y for a 4 cm overhang
-        move((env.object_pos()[0, 0], push_to, mid), PUSH_ROT, -1, 120)
+        move((env.object_pos()[0, 0], push_to, push_z), PUSH_ROT, -1, 120)
         pushed = env.object_pos()[0].copy()
         back = env.tcp_pos()[0, 1] - 0.02
-        move((pushed[0], back, mid), PUSH_ROT, -1, 6)
+        move((pushed[0], back, push_z), PUSH_ROT, -1, 6)
         move((pushed[0], back, high), PUSH_ROT, -1, 30)
         box = env.object_pos()[0].copy()
         end = box[1] + half_y
