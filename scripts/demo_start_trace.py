@@ -6,20 +6,19 @@
 
 Every episode starts at a state of the scripted push-turn-grasp rollouts from control steps
 [LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), or without `--demo-steps` at an ordinary
-start, and runs to its end, in stage 3 or with `--own-stage` under the checkpoint's
-curriculum state (stage, Delta_R, alpha). Printed as one JSON
-object: success; the TCP's median displacement (x, y, z; cm) and the box's median y travel
-(cm, + toward the table edge) after 5, 10, 20 and 30 steps; the mean action of the first 10
-steps (x, y, z moves, and the turns about x, y, z; before the env's clip to [-1, 1]); the
-share of episodes ended by the box falling off the table (or a diverged simulation); and the
-episodes the reflex ended, by which contact was pressing (the robot on the table, or the hand
-on the box: the one above `reflex_force_n` in more of the four steps before), with the rollout
-step (start step plus episode step; for an ordinary start the episode step), the TCP's height
-above the table (cm) and the hand's tilt from pointing down (deg) at the last step before the
-reflex, as medians and ranges, the hand's geoms that touched the box at the last step it
-pressed above the limit (episodes per geom: "panda_hand body" is the housing), and the
-median over those episodes of the hand's force on the box (x, y, z; N, world; median of the
-four steps).
+start, and runs to its end, in stage 3 or with `--own-stage` under the checkpoint's curriculum
+state (stage, Delta_R, alpha). Printed as one JSON object: success; the TCP's median
+displacement (x, y, z; cm) and the box's median y travel (cm, + toward the table edge) after 5,
+10, 20 and 30 steps; the mean action of the first 10 steps (x, y, z moves, and the turns about
+x, y, z; before the env's clip to [-1, 1]); the share of episodes ended by the box falling off
+the table (or a diverged simulation); and the episodes the reflex ended, by which contact was
+pressing (the robot on the table, or the hand on the box: the one above `reflex_force_n` in
+more of the four steps before), with the rollout step (start step plus episode step; for an
+ordinary start the episode step), the TCP's height above the table (cm) and the hand's tilt
+from pointing down (deg) at the last step before the reflex, as medians and ranges, the hand's
+geoms that touched the box at the last step it pressed above the limit (episodes per geom:
+"panda_hand body" is the housing), and the median over those episodes of the hand's force on
+the box (x, y, z; N, world; median of the four steps).
 `--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
 steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
 replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
