@@ -1,7 +1,7 @@
-"""Branch a training checkpoint: a copy whose curriculum stage or PPO settings are changed.
+"""Branch a training checkpoint: a copy whose curriculum stage, scene or PPO settings change.
 
     python scripts/branch_checkpoint.py SRC DST [--stage-3] [--demo-steps LO HI]
-        [--privilege NAME=JSON ...] [--ppo NAME=JSON ...]
+        [--privilege NAME=JSON ...] [--scene NAME=JSON ...] [--ppo NAME=JSON ...]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
 iteration under the changed settings (a resume takes them from the checkpoint, not from the
@@ -11,7 +11,9 @@ rate, since no promotion made it.
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
 (`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window, its outcomes
 cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, e.g.
-`pregrasp_demo_advance_steps=25`, and `--ppo` any `PPOConfig` field, e.g. `gamma=0.995` (the
+`pregrasp_demo_advance_steps=25`, `--scene` any `SceneConfig` field, e.g.
+`table_half_xy=[0.3,0.2]` (the demo starts are the scripted rollouts in the branch's scene),
+and `--ppo` any `PPOConfig` field, e.g. `gamma=0.995` (the
 discount per 40 ms control step) or `action_bound_loss=0.1`.
 Prints the changed fields as JSON.
 """
@@ -32,6 +34,7 @@ def branch(
     demo_steps: list[int] | None = None,
     privileges: dict | None = None,
     ppo: dict | None = None,
+    scene: dict | None = None,
 ) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
@@ -59,6 +62,11 @@ def branch(
         if name not in PPOConfig.__dataclass_fields__:
             raise SystemExit(f"--ppo {name}: not a PPOConfig field")
         infos["ppo"][name] = value
+        changed[name] = value
+    for name, value in (scene or {}).items():
+        if name not in infos["task_config"]["scene"]:
+            raise SystemExit(f"--scene {name}: not a SceneConfig field")
+        infos["task_config"]["scene"][name] = value
         changed[name] = value
     current = infos["task_config"]["privileges"]
     if demo_steps is not None:
@@ -97,10 +105,17 @@ def main() -> None:
     parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
     parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
     parser.add_argument("--privilege", type=_name_value, action="append", default=[])
+    parser.add_argument("--scene", type=_name_value, action="append", default=[])
     parser.add_argument("--ppo", type=_name_value, action="append", default=[])
     args = parser.parse_args()
     changed = branch(
-        args.src, args.dst, args.stage_3, args.demo_steps, dict(args.privilege), dict(args.ppo)
+        args.src,
+        args.dst,
+        args.stage_3,
+        args.demo_steps,
+        dict(args.privilege),
+        dict(args.ppo),
+        dict(args.scene),
     )
     print(json.dumps(changed))
 

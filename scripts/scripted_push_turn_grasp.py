@@ -10,11 +10,14 @@ ends when the TCP is within 8 mm and 0.05 rad of its target or after a step budg
 the box once per move and ignores its yaw, so it is a lower bound on what a policy can do.
 `--push-raise M` pushes with the TCP M (m) above the box's mid-height (the demo starts'
 script pushes at 0).
-Prints one JSON object: the success rate, and per episode success, the control steps to
-the success (or to the script's end) and the box's overhang after the push.
+Prints one JSON object: the success rate, the failures counted by how and in which move
+they ended ("reflex@in": the reflex stopped the robot while it moved in to the grasp), and
+per episode success, the control steps to the success (or to the script's end), the box's
+overhang after the push and that end.
 """
 
 import argparse
+import collections
 import json
 
 import numpy as np
@@ -37,10 +40,11 @@ def main() -> None:
         env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
         env.reset(np.array([0]))
         run = push_turn_grasp(env, args.push_raise)
-        runs.append({k: run[k] for k in ("success", "steps", "overhang_m")})
+        runs.append({k: run[k] for k in ("success", "steps", "overhang_m", "end", "end_move")})
     rate = float(np.mean([r["success"] for r in runs]))
+    ends = collections.Counter(f"{r['end']}@{r['end_move']}" for r in runs if not r["success"])
     summary = {"episode_steps": cfg.max_episode_steps, "push_raise_m": args.push_raise}
-    print(json.dumps({**summary, "success": rate, "episodes": runs}))
+    print(json.dumps({**summary, "success": rate, "failures": dict(ends), "episodes": runs}))
 
 
 if __name__ == "__main__":

@@ -34,9 +34,9 @@ def library_path(tmp_path_factory):
 def test_library_holds_checked_segmented_trajectories(library_path):
     lib = read_library(library_path)
     assert lib.provenance["robot"] == "panda" and lib.provenance["seed"] == 0
-    # The scene's table (centre (0.5, 0) +- half size (0.3, 0.25)), top at z = 0.
+    # push-grasp's table (centre (0.5, 0) +- half size (0.3, 0.2)), top at z = 0.
     assert lib.provenance["table_z_m"] == 0.0
-    assert lib.provenance["table_xy_bounds_m"] == pytest.approx([0.2, 0.8, -0.25, 0.25])
+    assert lib.provenance["table_xy_bounds_m"] == pytest.approx([0.2, 0.8, -0.2, 0.2])
     rates = [t.replay_success_rate for t in lib.trajectories]
     assert rates == sorted(rates, reverse=True), "ordered by robustness"
     for traj in lib.trajectories:

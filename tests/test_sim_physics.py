@@ -15,6 +15,7 @@ from privreal.tasks.env import SIDE_GRASP_ROT, START_PLACES, BoxEnv
 from privreal.tasks.scripted import cube_config, demo_states, pick_and_lift, toward
 
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
+WIDE_TABLE_HALF_XY = (0.3, 0.25)  # the scene's default table, pivot-grasp's
 
 
 def make_env(
@@ -56,7 +57,7 @@ def descend(env: BoxEnv, steps: int, forces: list | None = None) -> list[float]:
 
 def test_hand_passes_below_real_table_and_stops_on_virtual_table():
     env = make_env(stage=1, delta_r=0.2, reflex=False)
-    move_object(env, 0.75, 0.2)  # out of the hand's way
+    move_object(env, 0.75, 0.12)  # out of the hand's way, on the table (edge y 0.2)
     forces = []
     heights = descend(env, 60, forces)
     # The finger pads' lower edge is about 2 cm below the TCP.
@@ -71,7 +72,7 @@ def test_hand_passes_below_real_table_and_stops_on_virtual_table():
 
 def test_stage3_hand_stops_on_real_table():
     env = make_env(stage=3, delta_r=0.0)
-    move_object(env, 0.75, 0.2)
+    move_object(env, 0.75, 0.12)
     heights = descend(env, 40)
     assert min(heights) > TABLE_TOP_Z, "with Delta_R = 0 the virtual table is the real one"
 
@@ -398,7 +399,8 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
             continue
         tcp, box = env.tcp_pos()[0].copy(), env.object_pos()[0]
         closed = env.finger_target[0] == 0.0
-        seen.add(("edge" if box[1] > 0.2 else "through", closed))
+        edge = env.cfg.scene.table_center_xy[1] + env.cfg.scene.table_half_xy[1]
+        seen.add(("edge" if box[1] > edge - 0.1 else "through", closed))  # ordinary: y < 0.08
         offset = tcp - (box + [0, env.half_size[0, 1] - 0.025, 0])
         if closed:  # at the grasp point, each finger touching the box
             assert np.linalg.norm(offset) < 5e-3
@@ -470,8 +472,10 @@ def _blind_push_config():
     """push-grasp with every start a pre-grasp one, the push starts' boxes at their ordinary
     draw and their hands pointing down (progress and unturn 0), no demo starts, and no reflex:
     a few blind pushes (the target 5 mm below where the fingers can go, or the open finger
-    landing on the box's edge) press harder than 20 N; the tests measure the load instead."""
+    landing on the box's edge) press harder than 20 N; the tests measure the load instead.
+    The table 0.25 m to each side, not push-grasp's 0.2, leaves room to push 25 cm."""
     cfg = task_config("push-grasp")
+    cfg = cfg.replace(scene=dataclasses.replace(cfg.scene, table_half_xy=WIDE_TABLE_HALF_XY))
     privileges = dataclasses.replace(
         cfg.privileges,
         pregrasp_start_fraction=1.0,
@@ -1101,9 +1105,11 @@ def test_the_velocity_gate_keeps_the_virtual_force_from_throwing_the_box_off_the
     the box is pushed only while it is slower than that, so it peaks within one control
     step's gain above it (measured 0.39 m/s) and stops where it leaves the 25.5 cm radius
     (19 cm on): it stays on the table. With 2 m/s the gate never binds and the box flies off
-    the table in under 0.5 s (measured 11 steps, 1.5 m/s)."""
+    the table in under 0.5 s (measured 11 steps, 1.5 m/s). On the wide table: on
+    push-grasp's (edge 0.2 m) 19 cm is off it."""
     for direction in (1.0, -1.0):
         cfg = task_config("push-grasp", randomization="none")
+        cfg = cfg.replace(scene=dataclasses.replace(cfg.scene, table_half_xy=WIDE_TABLE_HALF_XY))
         cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, delta_v_mps=delta_v_mps))
         env = BoxEnv(cfg, 1, seed=0, nthread=1)
         env.set_privileges(2, 0.0, 0.85, 0)

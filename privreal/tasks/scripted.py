@@ -91,72 +91,84 @@ def push_turn_grasp(env: BoxEnv, push_raise_m: float = 0.0) -> dict:
     From the env's start: turn to pointing down (fingers closed) at `HIGH_M` above the table
     while moving over the box's -y face, go down behind it, push it until it overhangs the +y
     table edge by about 4 cm, back off and rise to `HIGH_M`, move beyond the edge while
-    turning back for the side grasp, go down, move in 2.5 cm, close, lift to the goal. The
+    turning back for the side grasp, go down, move in 2.5 cm (slowly), close, lift to the goal. The
     turns happen high: the hand is 20 cm long along its fingers' axis, and turning low it hit
     the table or swept over the box's top. Each move ends when the TCP is within 8 mm and
     0.05 rad of its target or after a step budget. It reads the box once per move and ignores
     its yaw. It pushes with the TCP at the box's mid-height, raised by `push_raise_m` (the
     hand's housing is 3.7 cm above the TCP: at mid-height it clears a 6 cm box by 0.7 cm).
     Returns success (bool), the control steps used (to the success, if any), the
-    box's overhang after the push (m) and `qpos` (T, nq): the full state before each step up
-    to the first success (all steps if none), with `finger_target` (T,) m."""
+    box's overhang after the push (m), how it ended (`end`: "success", "reflex", "fell",
+    "time", or "script" when its moves ran out) and in which move (`end_move`: over, down,
+    push, back, rise, beyond, lower, in, close, lift, goal), and `qpos` (T, nq): the full
+    state before each step up to the first success (all steps if none), with
+    `finger_target` (T,) m."""
     cfg = env.cfg
     edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     half_y, mid = env.half_size[0, 1], TABLE_TOP_Z + env.half_size[0, 2]
     high = TABLE_TOP_Z + HIGH_M
     obs, _ = env.observe()
-    state = {"obs": obs, "success": False, "qpos": [], "finger_target": []}
+    state = {"obs": obs, "success": False, "qpos": [], "finger_target": [], "end": "script"}
 
-    def move(target, rot, grip, budget):
+    def move(name, target, rot, grip, budget, max_offset_m=0.02):
+        state["move"] = name
         for i in range(budget):
             tcp_rot = env._site_xmat[0, env._tcp_site].reshape(1, 3, 3)
             near = np.linalg.norm(env.tcp_pos()[0] - target) < 0.008
             if i > 3 and near and np.linalg.norm(rotation_error(tcp_rot, rot)) < 0.05:
                 return
             action = np.zeros((1, 9))
-            action[:, :6] = toward(state["obs"], np.asarray(target, dtype=float)[None], rot)
+            action[:, :6] = toward(
+                state["obs"], np.asarray(target, dtype=float)[None], rot, max_offset_m
+            )
             action[0, 6] = grip
             state["qpos"].append(env._qpos[0].copy())
             state["finger_target"].append(float(env.finger_target[0]))
             result = env.step(action)
             state["obs"] = result.obs
             if result.success[0]:
-                state["success"] = True
+                state["success"], state["end"] = True, "success"
                 raise StopIteration
             if result.terminated[0] or result.truncated[0]:
+                ends = (result.reflex[0], "reflex"), (result.truncated[0], "time")
+                state["end"] = next((why for hit, why in ends if hit), "fell")
                 raise StopIteration
 
     box = env.object_pos()[0].copy()
     pushed = box
     try:
         behind = box[1] - half_y - 0.04
-        move((box[0], behind, high), PUSH_ROT, -1, 40)
+        move("over", (box[0], behind, high), PUSH_ROT, -1, 40)
         push_z = mid + push_raise_m
-        move((box[0], behind, push_z), PUSH_ROT, -1, 40)
+        move("down", (box[0], behind, push_z), PUSH_ROT, -1, 40)
         push_to = edge + 0.04 - 2 * half_y - 0.026  # the TCP's y for a 4 cm overhang
-        move((env.object_pos()[0, 0], push_to, push_z), PUSH_ROT, -1, 120)
+        move("push", (env.object_pos()[0, 0], push_to, push_z), PUSH_ROT, -1, 120)
         pushed = env.object_pos()[0].copy()
         back = env.tcp_pos()[0, 1] - 0.02
-        move((pushed[0], back, push_z), PUSH_ROT, -1, 6)
-        move((pushed[0], back, high), PUSH_ROT, -1, 30)
+        move("back", (pushed[0], back, push_z), PUSH_ROT, -1, 6)
+        move("rise", (pushed[0], back, high), PUSH_ROT, -1, 30)
         box = env.object_pos()[0].copy()
         end = box[1] + half_y
         beyond = max(end, edge) + 0.08
         # 2.5 cm deep, but the TCP 1.5 cm beyond the edge: the lower finger (1 cm thick)
         # pressed on the table's edge face on a box that overhangs 3.4 cm.
         grasp_y = max(end - 0.025, edge + 0.015)
-        move((box[0], beyond, high), SIDE_GRASP_ROT, 1, 40)
-        move((box[0], beyond, mid), SIDE_GRASP_ROT, 1, 40)
-        move((box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 30)
-        move((box[0], grasp_y, mid), SIDE_GRASP_ROT, -1, 15)
-        move((box[0], grasp_y, 0.2), SIDE_GRASP_ROT, -1, 30)
-        move(env.goal[0], SIDE_GRASP_ROT, -1, 60)
+        move("beyond", (box[0], beyond, high), SIDE_GRASP_ROT, 1, 40)
+        move("lower", (box[0], beyond, mid), SIDE_GRASP_ROT, 1, 40)
+        # 1 cm a step: at 2 cm the servos' lag drew the TCP 1-2 cm low and out of line, and
+        # the upper finger pushed the box back onto the table (docs/RESULTS.md, section 21).
+        move("in", (box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 45, max_offset_m=0.01)
+        move("close", (box[0], grasp_y, mid), SIDE_GRASP_ROT, -1, 15)
+        move("lift", (box[0], grasp_y, 0.2), SIDE_GRASP_ROT, -1, 30)
+        move("goal", env.goal[0], SIDE_GRASP_ROT, -1, 60)
     except StopIteration:
         pass
     return {
         "success": state["success"],
         "steps": len(state["qpos"]),
         "overhang_m": round(float(pushed[1] + half_y - edge), 3),
+        "end": state["end"],
+        "end_move": state["move"],
         "qpos": np.array(state["qpos"]),
         "finger_target": np.array(state["finger_target"]),
     }
