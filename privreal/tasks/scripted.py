@@ -3,7 +3,7 @@
 They drive exactly the code path a trained policy does (act -> clip -> IK -> physics).
 `pick_and_lift` reads only the policy observation and solves the task on a small cube that
 fits the gripper from above (`cube_config`), not on the 10 cm wide box. `push_turn_grasp`
-solves the real push-grasp in stage 3 from 17 of 64 default starts under the reflex
+solves the real push-grasp in stage 3 from 39 of 64 default starts under the reflex
 (docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
 """
 
