@@ -1,6 +1,7 @@
 """Open-loop replay of a distilled trajectory in MuJoCo, nominal and perturbed.
 
-The 1 kHz arm stream drives the position actuators (sampled at the 5 ms physics step);
+The 1 kHz arm stream (positions and velocities) drives the position actuators, sampled at the
+5 ms physics step;
 gripper actions move the finger targets at the gripper's speed, a grasp squeezing with its
 force. Perturbations of the object: pose +-5 mm / +-2 deg, friction and mass x U(0.9, 1.1).
 The reflex (`ControlConfig.reflex_force_n`) watches every physics step over the same 0.2 s
@@ -69,15 +70,15 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
     arm = np.tile(traj.start_q, (n, 1))
     loads = []  # env.contact_load() after every physics step, (n,) N each
 
-    def advance(arm: np.ndarray, finger: np.ndarray) -> None:
-        env.physics_step(arm, finger)
+    def advance(arm: np.ndarray, finger: np.ndarray, velocity: np.ndarray | None = None) -> None:
+        env.physics_step(arm, finger, velocity)
         loads.append(env.contact_load().copy())
 
     for step in traj.steps:
         if isinstance(step, ArmSegment):
             for k in range(0, len(step.q), stride):
                 arm = np.tile(step.q[k], (n, 1))
-                advance(arm, finger)
+                advance(arm, finger, np.tile(step.dq[k], (n, 1)))
             arm = np.tile(step.q[-1], (n, 1))
             advance(arm, finger)
         elif isinstance(step, GripperAction):

@@ -129,6 +129,7 @@ def load_limits(robot: str) -> RobotLimits:
 
 
 def sim_params() -> dict:
-    """Simulation gains (kp, armature, damping) from robots/panda.toml [sim]."""
+    """Simulation gains from robots/panda.toml [sim]: kp (7,) Nm/rad, armature (7,) kg m^2,
+    damping Nm s/rad."""
     with open(ROBOTS_DIR / "panda.toml", "rb") as f:
         return tomllib.load(f)["sim"]

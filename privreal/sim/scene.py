@@ -129,9 +129,9 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
                 g.friction = [HAND_PUSH_FRICTION, 0.005, 0.0001]
                 g.priority = 1
 
-    for name in ARM_JOINTS:
+    for name, armature in zip(ARM_JOINTS, sim["armature"], strict=True):
         joint = spec.joint(name)
-        joint.armature = sim["armature"]
+        joint.armature = armature
         joint.damping = [sim["damping"], 0.0, 0.0]
     for name in FINGER_JOINTS:
         # Hard finger limits: at MuJoCo's default impedance 20 N opened a finger 5.6 mm past

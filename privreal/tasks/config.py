@@ -418,7 +418,7 @@ def task_config(task: str, randomization: str = "default") -> TaskConfig:
         # y 0.27, 3 cm up) has no IK solution for a box at x >= 0.55 and is near singular
         # from x 0.5 (the Jacobian's smallest singular value 0.08; 0.15 at x 0.35). Beyond
         # 0.2 (y 0.215) it reaches x 0.55 (0.08; scripts/side_grasp_reach.py), and the
-        # scripted solution succeeds from 39 of 64 starts, not 25 (docs/RESULTS.md, 21).
+        # scripted solution succeeds from 61 of 64 starts, not 46 (docs/RESULTS.md, 21).
         scene = dataclasses.replace(scene, table_half_xy=(0.3, 0.2))
     return TaskConfig(
         task=task, scene=scene, randomization=RandomizationConfig(level=randomization)

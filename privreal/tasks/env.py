@@ -487,9 +487,19 @@ class BoxEnv:
         self.batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self._hold_pose(ids)
 
-    def physics_step(self, arm_targets: np.ndarray, finger_target: np.ndarray) -> None:
+    def physics_step(
+        self,
+        arm_targets: np.ndarray,
+        finger_target: np.ndarray,
+        arm_velocities: np.ndarray | None = None,
+    ) -> None:
         """One physics step (no policy, no privileges) with joint targets (N, 7) rad and
-        per-finger opening targets (N,) m: open-loop replay of a joint stream."""
+        per-finger opening targets (N,) m: open-loop replay of a joint stream. With the
+        stream's velocities (N, 7) rad/s the servos damp the velocity error, not the velocity
+        (the position target leads by kv / kp x velocity), as a tracking controller does:
+        without it the servo trails a moving target by 0.1 s."""
+        if arm_velocities is not None:
+            arm_targets = arm_targets + self._nominal["kv"] / self._nominal["kp"] * arm_velocities
         self._ctrl[:, :7] = arm_targets
         self._ctrl[:, 7] = finger_target
         self.batch.step(nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)

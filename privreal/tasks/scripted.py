@@ -3,7 +3,7 @@
 They drive exactly the code path a trained policy does (act -> clip -> IK -> physics).
 `pick_and_lift` reads only the policy observation and solves the task on a small cube that
 fits the gripper from above (`cube_config`), not on the 10 cm wide box. `push_turn_grasp`
-solves the real push-grasp in stage 3 from 39 of 64 default starts under the reflex
+solves the real push-grasp in stage 3 from 61 of 64 default starts under the reflex
 (docs/RESULTS.md); its successful rollouts are the "demo" pre-grasp starts.
 """
 
@@ -91,7 +91,7 @@ def push_turn_grasp(env: BoxEnv, push_raise_m: float = 0.0) -> dict:
     From the env's start: turn to pointing down (fingers closed) at `HIGH_M` above the table
     while moving over the box's -y face, go down behind it, push it until it overhangs the +y
     table edge by about 4 cm, back off and rise to `HIGH_M`, move beyond the edge while
-    turning back for the side grasp, go down, move in 2.5 cm (slowly), close, lift to the goal. The
+    turning back for the side grasp, go down, move in 2.5 cm, close, lift to the goal. The
     turns happen high: the hand is 20 cm long along its fingers' axis, and turning low it hit
     the table or swept over the box's top. Each move ends when the TCP is within 8 mm and
     0.05 rad of its target or after a step budget. It reads the box once per move and ignores
@@ -110,7 +110,7 @@ def push_turn_grasp(env: BoxEnv, push_raise_m: float = 0.0) -> dict:
     obs, _ = env.observe()
     state = {"obs": obs, "success": False, "qpos": [], "finger_target": [], "end": "script"}
 
-    def move(name, target, rot, grip, budget, max_offset_m=0.02):
+    def move(name, target, rot, grip, budget):
         state["move"] = name
         for i in range(budget):
             tcp_rot = env._site_xmat[0, env._tcp_site].reshape(1, 3, 3)
@@ -118,9 +118,7 @@ def push_turn_grasp(env: BoxEnv, push_raise_m: float = 0.0) -> dict:
             if i > 3 and near and np.linalg.norm(rotation_error(tcp_rot, rot)) < 0.05:
                 return
             action = np.zeros((1, 9))
-            action[:, :6] = toward(
-                state["obs"], np.asarray(target, dtype=float)[None], rot, max_offset_m
-            )
+            action[:, :6] = toward(state["obs"], np.asarray(target, dtype=float)[None], rot)
             action[0, 6] = grip
             state["qpos"].append(env._qpos[0].copy())
             state["finger_target"].append(float(env.finger_target[0]))
@@ -155,9 +153,7 @@ def push_turn_grasp(env: BoxEnv, push_raise_m: float = 0.0) -> dict:
         grasp_y = max(end - 0.025, edge + 0.015)
         move("beyond", (box[0], beyond, high), SIDE_GRASP_ROT, 1, 40)
         move("lower", (box[0], beyond, mid), SIDE_GRASP_ROT, 1, 40)
-        # 1 cm a step: at 2 cm the servos' lag drew the TCP 1-2 cm low and out of line, and
-        # the upper finger pushed the box back onto the table (docs/RESULTS.md, section 21).
-        move("in", (box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 45, max_offset_m=0.01)
+        move("in", (box[0], grasp_y, mid), SIDE_GRASP_ROT, 1, 30)
         move("close", (box[0], grasp_y, mid), SIDE_GRASP_ROT, -1, 15)
         move("lift", (box[0], grasp_y, 0.2), SIDE_GRASP_ROT, -1, 30)
         move("goal", env.goal[0], SIDE_GRASP_ROT, -1, 60)
