@@ -7,12 +7,12 @@ import pytest
 import torch
 
 from privreal.errors import BadInput
-from privreal.robot.limits import load_limits
+from privreal.robot.limits import load_limits, sim_params
 from privreal.sim import scene
 from privreal.sim.scene import HAND_BOX_HALF_M, HAND_BOX_POS_M, TABLE_TOP_Z, SceneConfig
 from privreal.tasks.config import task_config
 from privreal.tasks.env import SIDE_GRASP_ROT, START_PLACES, BoxEnv
-from privreal.tasks.scripted import cube_config, demo_states, pick_and_lift, toward
+from privreal.tasks.scripted import cube_config, demo_states, pick_and_lift, push_turn_grasp, toward
 
 DOWN = np.array([0, 0, -1.0, 0, 0, 0, 0, 0, 0])
 WIDE_TABLE_HALF_XY = (0.3, 0.25)  # the scene's default table, pivot-grasp's
@@ -1138,3 +1138,40 @@ def test_the_velocity_gate_keeps_the_virtual_force_from_throwing_the_box_off_the
         else:
             assert fell_at is not None and fell_at < 13, fell_at
             assert peak_speed > 1.0, peak_speed
+
+
+def _chattering_step_share(seed: int) -> float:
+    """The scripted push-turn-grasp from push-grasp's start `seed`: the share of its control
+    steps in which some arm joint's velocity changed sign between at least 4 of the 7 pairs
+    of consecutive 5 ms physics steps, above 0.3 rad/s both times (a servo switching between
+    its torque limits every physics step)."""
+    cfg = task_config("push-grasp")
+    env = BoxEnv(cfg, 1, seed=seed, nthread=1, record=True)
+    env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
+    env.reset(np.array([0]))
+    step, chattering = env.step, []
+
+    def recording_step(action):
+        before = env._qpos[0, env._arm_qadr].copy()
+        result = step(action)
+        q = np.vstack([before, env.substep_qpos[0, :, :7]])
+        v = np.diff(q, axis=0) / cfg.scene.timestep_s  # (8, 7) rad/s
+        fast = (np.abs(v[1:]) > 0.3) & (np.abs(v[:-1]) > 0.3)
+        flips = (np.sign(v[1:]) != np.sign(v[:-1])) & fast
+        chattering.append((flips.sum(axis=0) >= 4).any())
+        return result
+
+    env.step = recording_step
+    push_turn_grasp(env)
+    assert len(chattering) > 200
+    return float(np.mean(chattering))
+
+
+def test_the_arm_servos_do_not_chatter_with_the_real_reflected_inertias(monkeypatch):
+    """With Franka's reflected rotor inertias (robots/panda.toml) no servo chatters along the
+    scripted solution. With Menagerie's 0.1 kg m^2 on every joint, joints 1 and 3 switched
+    between +-87 Nm every physics step (+-1.2 rad/s) in about a third of its steps."""
+    assert _chattering_step_share(1) == 0.0
+    menagerie = {**sim_params(), "armature": [0.1] * 7}
+    monkeypatch.setattr(scene, "sim_params", lambda: menagerie)
+    assert _chattering_step_share(1) > 0.1
