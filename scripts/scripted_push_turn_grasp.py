@@ -16,8 +16,8 @@ Prints one JSON object: the success rate, the share of control steps in which a 
 chattered (some arm joint's velocity changed sign between at least 4 of the 7 pairs of
 consecutive physics steps, above 0.3 rad/s both times), the failures counted by how and in
 which move they ended ("reflex@in": the reflex stopped the robot while it moved in to the
-grasp), and per episode success, the control steps to the success (or to the script's end),
-the box's overhang after the push and that end.
+grasp), and per episode the box's start x (m), success, the control steps to the success
+(or to the script's end), the box's overhang after the push and that end.
 """
 
 import argparse
@@ -75,9 +75,11 @@ def main() -> None:
         env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
         env.reset(np.array([0]))
         steps = count_chatter(env)
+        box_x = round(float(env.object_pos()[0, 0]), 3)
         run = push_turn_grasp(env, args.push_raise)
         chattered += steps
-        runs.append({k: run[k] for k in ("success", "steps", "overhang_m", "end", "end_move")})
+        keys = ("success", "steps", "overhang_m", "end", "end_move")
+        runs.append({"box_x_m": box_x, **{k: run[k] for k in keys}})
     rate = float(np.mean([r["success"] for r in runs]))
     ends = collections.Counter(f"{r['end']}@{r['end_move']}" for r in runs if not r["success"])
     summary = {
