@@ -64,6 +64,8 @@ def trace(
         pregrasp_demo_share=1.0,
         pregrasp_demo_steps=demo_steps,
         pregrasp_demo_keep_share=0.0,
+        # without a window there is none to move (ordinary starts)
+        pregrasp_demo_advance_steps=cfg.privileges.pregrasp_demo_advance_steps if demo else 0,
     )
     cfg = cfg.replace(privileges=pc)
     policy = checkpoint.policy_from_checkpoint(ckpt)
