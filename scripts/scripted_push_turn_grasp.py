@@ -32,22 +32,15 @@ from privreal.tasks.config import task_config
 from privreal.tasks.env import BoxEnv
 from privreal.tasks.scripted import push_turn_grasp
 
-CHATTER_RAD_S = 0.3  # a joint faster than this both times, reversing in one 5 ms step
-
 
 def count_chatter(env: BoxEnv) -> list[bool]:
-    """Wrap env.step (env made with record=True) to append, per control step, whether some
-    arm joint chattered in it; returns the list it appends to."""
+    """Wrap env.step (env made with record=True) to append, per control step, whether a
+    servo chattered in it (`BoxEnv.servo_chatter`); returns the list it appends to."""
     step, chattered = env.step, []
 
     def recording_step(action):
-        before = env._qpos[0, env._arm_qadr].copy()
         result = step(action)
-        q = np.vstack([before, env.substep_qpos[0, :, :7]])
-        v = np.diff(q, axis=0) / env.cfg.scene.timestep_s  # (substeps, 7) rad/s
-        fast = (np.abs(v[1:]) > CHATTER_RAD_S) & (np.abs(v[:-1]) > CHATTER_RAD_S)
-        flips = ((np.sign(v[1:]) != np.sign(v[:-1])) & fast).sum(axis=0)
-        chattered.append(bool((flips >= 4).any()))
+        chattered.append(bool(env.servo_chatter()[0]))
         return result
 
     env.step = recording_step

@@ -1152,13 +1152,8 @@ def _chattering_step_share(seed: int) -> float:
     step, chattering = env.step, []
 
     def recording_step(action):
-        before = env._qpos[0, env._arm_qadr].copy()
         result = step(action)
-        q = np.vstack([before, env.substep_qpos[0, :, :7]])
-        v = np.diff(q, axis=0) / cfg.scene.timestep_s  # (8, 7) rad/s
-        fast = (np.abs(v[1:]) > 0.3) & (np.abs(v[:-1]) > 0.3)
-        flips = (np.sign(v[1:]) != np.sign(v[:-1])) & fast
-        chattering.append((flips.sum(axis=0) >= 4).any())
+        chattering.append(env.servo_chatter()[0])
         return result
 
     env.step = recording_step

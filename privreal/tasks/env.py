@@ -219,6 +219,7 @@ class BoxEnv:
         # physics step (N, substeps, 9), finger targets (N,) m, TCP and object positions (N, 3),
         # the arm's signed distance to the object (N,) m (capped at ARM_DISTANCE_CUTOFF_M).
         self.substep_qpos: np.ndarray | None = None
+        self.step_start_qpos: np.ndarray | None = None  # record: robot qpos (N, 9) before it
         self.step_finger_target: np.ndarray | None = None
         self.step_tcp_pos: np.ndarray | None = None
         self.step_object_pos: np.ndarray | None = None
@@ -504,6 +505,17 @@ class BoxEnv:
         self._ctrl[:, 7] = finger_target
         self.batch.step(nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
 
+    def servo_chatter(self, speed_rad_s: float = 0.3) -> np.ndarray:
+        """(N,) bool, record mode only: in the last control step some arm joint's velocity
+        changed sign between more than half of the pairs of consecutive physics steps, faster
+        than `speed_rad_s` both times: a servo switching between its torque limits every
+        step (as joints 1 and 3 did with 0.1 kg m^2 of armature, docs/RESULTS.md, 21)."""
+        q = np.concatenate([self.step_start_qpos[:, None, :7], self.substep_qpos[:, :, :7]], 1)
+        v = np.diff(q, axis=1) / self.cfg.scene.timestep_s  # (N, substeps, 7) rad/s
+        fast = (np.abs(v[:, 1:]) > speed_rad_s) & (np.abs(v[:, :-1]) > speed_rad_s)
+        flips = ((np.sign(v[:, 1:]) != np.sign(v[:, :-1])) & fast).sum(axis=1)
+        return (2 * flips > v.shape[1] - 1).any(axis=1)
+
     def success(self) -> np.ndarray:
         """(N,) bool: physically valid success in the current state."""
         return self._success()
@@ -708,8 +720,9 @@ class BoxEnv:
         self.tcp_prev = p_tcp
 
         if self.record:
-            rec = self.batch.rollout(cfg.control.substeps, record=("qpos",))
             robot = np.r_[self._arm_qadr, self._finger_qadr]  # arm joints then fingers
+            self.step_start_qpos = self._qpos[:, robot].copy()
+            rec = self.batch.rollout(cfg.control.substeps, record=("qpos",))
             self.substep_qpos = rec["qpos"][:, :, robot].copy()
             self.step_finger_target = self.finger_target.copy()
             self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
