@@ -241,7 +241,7 @@ def train(s: TrainSettings) -> dict:
             checkpoint.save(out / f"model_{it + 1}.pt", saved)
         bar.set_postfix(
             stage=state.stage,
-            dR=f"{state.delta_r:.1f}",
+            dR=f"{state.delta_r:.2f}",
             alpha=f"{state.alpha:.3f}",
             succ=f"{row['success_rate']:.2f}",
             eval=f"{eval_rate:.2f}",
