@@ -15,10 +15,12 @@ import argparse
 import csv
 import math
 
+from summarize_training import number  # scripts/ is on the path of a script run from it
+
 
 def read(path: str) -> list[dict[str, float]]:
     with open(path) as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        return [{k: number(v) for k, v in row.items()} for row in csv.DictReader(f)]  # empty: NaN
 
 
 def mean(values: list[float]) -> float:

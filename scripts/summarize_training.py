@@ -34,7 +34,7 @@ COLUMNS = (
 )
 
 
-def _number(text: str | None) -> float:
+def number(text: str | None) -> float:
     try:
         return float(text)
     except (TypeError, ValueError):
@@ -61,13 +61,13 @@ def table(rows: list[dict], size: int) -> str:
     for b in bins(rows, size):
         cells = [
             f"{b[0]['iteration']}-{b[-1]['iteration']}",
-            f"{_number(b[-1]['env_steps']) / 1e6:.1f}",
+            f"{number(b[-1]['env_steps']) / 1e6:.1f}",
             b[-1]["stage"],
-            f"{_number(b[-1]['alpha']):.3f}",
-            f"{_number(b[-1]['delta_r']):.1f}",
+            f"{number(b[-1]['alpha']):.3f}",
+            f"{number(b[-1]['delta_r']):.1f}",
         ]
         for _, col in present:
-            values = [v for v in (_number(r[col]) for r in b) if not math.isnan(v)]
+            values = [v for v in (number(r[col]) for r in b) if not math.isnan(v)]
             digits = 1 if col in ("mean_reward", "steps_per_s", "episodes") else 3
             cells.append(f"{sum(values) / len(values):.{digits}f}" if values else "-")
         lines.append("| " + " | ".join(cells) + " |")
