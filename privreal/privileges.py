@@ -6,6 +6,12 @@ All arrays are batched over environments: positions (N, 3) m, velocities (N, 3) 
 import numpy as np
 
 
+def force_active(stage, force_in_stage1: bool):
+    """Whether the virtual force may act in `stage` (int, or (N,) int array; same shape back):
+    in stage 2, and in stage 1 with `PrivilegeConfig.force_in_stage1`."""
+    return (stage == 2) | ((stage == 1) & force_in_stage1)
+
+
 def gate_open(
     distance_m: np.ndarray,
     v_obj: np.ndarray,

@@ -1,6 +1,6 @@
 """Branch a training checkpoint: a copy whose curriculum stage, scene or PPO settings change.
 
-    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--demo-steps LO HI]
+    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--demo-steps LO HI] [--neutral-force]
         [--privilege NAME=JSON ...] [--scene NAME=JSON ...] [--ppo NAME=JSON ...]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
@@ -15,6 +15,9 @@ cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, 
 `table_half_xy=[0.3,0.2]` (the demo starts are the scripted rollouts in the branch's scene),
 and `--ppo` any `PPOConfig` field, e.g. `gamma=0.995` (the
 discount per 40 ms control step) or `action_bound_loss=0.1`.
+`--neutral-force` zeroes the actor's outputs for the virtual force
+(`checkpoint.zero_force_outputs`, as the trainer does when a promotion switches the force
+on), e.g. for a branch that switches it on with `force_in_stage1=true`.
 Prints the changed fields as JSON.
 """
 
@@ -37,10 +40,13 @@ def branch(
     privileges: dict | None = None,
     ppo: dict | None = None,
     scene: dict | None = None,
+    neutral_force: bool = False,
 ) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
     changed = {}
+    if neutral_force:
+        changed["neutral_force"] = checkpoint.zero_force_outputs(ckpt["actor_state_dict"])
     if stage_3:
         state = infos["curriculum"]["state"]
         if state["stage"] != 2:
@@ -109,6 +115,9 @@ def main() -> None:
     parser.add_argument("--privilege", type=_name_value, action="append", default=[])
     parser.add_argument("--scene", type=_name_value, action="append", default=[])
     parser.add_argument("--ppo", type=_name_value, action="append", default=[])
+    parser.add_argument(
+        "--neutral-force", action="store_true", help="the force's mean outputs to 0"
+    )
     args = parser.parse_args()
     changed = branch(
         args.src,
@@ -118,6 +127,7 @@ def main() -> None:
         dict(args.privilege),
         dict(args.ppo),
         dict(args.scene),
+        args.neutral_force,
     )
     print(json.dumps(changed))
 

@@ -35,7 +35,7 @@ def fmt(value: float, digits: int) -> str:
 def curriculum_state(row: dict[str, float]) -> str:
     stage = int(row["stage"])
     if stage == 1:
-        return f"1 (dR {row['delta_r']:.1f})"
+        return f"1 (dR {row['delta_r']:.2f})"
     if stage == 2:
         return f"2 (a {row['alpha']:.3f})"
     return "3"

@@ -64,7 +64,7 @@ def table(rows: list[dict], size: int) -> str:
             f"{number(b[-1]['env_steps']) / 1e6:.1f}",
             b[-1]["stage"],
             f"{number(b[-1]['alpha']):.3f}",
-            f"{number(b[-1]['delta_r']):.1f}",
+            f"{number(b[-1]['delta_r']):.2f}",
         ]
         for _, col in present:
             values = [v for v in (number(r[col]) for r in b) if not math.isnan(v)]

@@ -300,3 +300,42 @@ def test_resuming_over_metrics_from_before_a_column_keeps_the_rows_with_nan_ther
         kept = list(csv.DictReader(f))
     assert [r["iteration"] for r in kept] == ["0", "1"]
     assert all(r["push_start_success_rate"] == "nan" and r["alpha"] == "0.5" for r in kept)
+
+
+def test_the_force_starts_at_0_n_when_a_promotion_switches_it_on(trained, tmp_path):
+    """Resumed at Delta_R 0.1 with a window of successes, the first update promotes to stage 2;
+    the actor's force outputs, drifted while the force was off, are zeroed then."""
+    import numpy as np
+
+    from privreal.train import checkpoint
+
+    raw = checkpoint.load(trained / "checkpoint.pt")
+    force_rows = raw["actor_state_dict"]["mlp.6.weight"][7:9]
+    assert force_rows.abs().sum() > 0, "trained outputs are not zero to begin with"
+    state = raw["infos"]["curriculum"]
+    state["state"]["delta_r"] = 0.1
+    state["window"] = [True] * raw["infos"]["task_config"]["privileges"]["success_window"]
+    branched = tmp_path / "before_switch.pt"
+    checkpoint.save(branched, raw)
+    out = tmp_path / "run"
+    result = run(
+        "train",
+        "--num-envs",
+        "8",
+        "--iterations",
+        str(raw["infos"]["iteration"] + 1),
+        "--eval-interval",
+        "100",
+        "--resume",
+        str(branched),
+        "--out",
+        str(out),
+    )
+    assert result.returncode == 0, result.stderr
+    after = checkpoint.load(out / "checkpoint.pt")
+    assert after["infos"]["curriculum"]["state"]["stage"] == 2
+    act = checkpoint.policy_from_checkpoint(after)
+    obs = np.random.default_rng(0).normal(size=(16, 60))
+    actions = act(obs)
+    assert np.all(actions[:, 7:9] == 0.0)
+    assert np.all(np.abs(actions[:, :7]).sum(axis=0) > 0), "the arm's outputs are kept"

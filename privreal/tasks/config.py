@@ -20,6 +20,8 @@ SIDE_GRASP_HOME_Q = (0.3659, 0.5179, 0.0718, -2.0602, -1.2191, 1.3187, 1.8444)
 CURRICULUM_MODES = ("full", "no-stage1", "no-stage2", "none")
 RANDOMIZATION_LEVELS = ("none", "default", "strong")
 
+FORCE_ACTIONS = slice(7, 9)  # the action entries of the virtual force (ControlConfig)
+
 
 @dataclasses.dataclass(frozen=True)
 class ControlConfig:

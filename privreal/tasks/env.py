@@ -15,6 +15,7 @@ import numpy as np
 from privreal.errors import BadInput
 from privreal.privileges import (
     footprint_normal,
+    force_active,
     force_schedule,
     gate_open,
     nearest_box_point,
@@ -22,7 +23,7 @@ from privreal.privileges import (
 )
 from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, HAND_BODIES, TABLE_TOP_Z, build_model
 from privreal.tasks import rewards
-from privreal.tasks.config import PrivilegeConfig, TaskConfig
+from privreal.tasks.config import FORCE_ACTIONS, PrivilegeConfig, TaskConfig
 
 OBS_LAYOUT = (  # name, size: the policy observation, in order
     ("arm_q", 7),
@@ -257,7 +258,7 @@ class BoxEnv:
         self._demo_keep_rows = np.flatnonzero(at >= lo)  # ... and those the keep share does
 
     def _force_active(self) -> np.ndarray:
-        return (self.stage == 2) | ((self.stage == 1) & self.force_in_stage1)
+        return force_active(self.stage, self.force_in_stage1)
 
     # ----------------------------------------------------------------- reset
     def reset(self, ids: np.ndarray) -> None:
@@ -729,7 +730,7 @@ class BoxEnv:
         if pc.force_cone_deg is not None:
             push_dir = footprint_normal(p_tcp, p_obj, self._object_rot(), self.half_size)
         self._xfrc[:, self._obj_body, :3] = virtual_force(
-            action[:, 7:9], self.gate, force_n, push_dir, pc.force_cone_deg or 90.0
+            action[:, FORCE_ACTIONS], self.gate, force_n, push_dir, pc.force_cone_deg or 90.0
         )
         self.tcp_prev = p_tcp
 

@@ -18,7 +18,7 @@ from tensordict import TensorDict
 from privreal import __version__
 from privreal.errors import BadInput
 from privreal.io.atomic import atomic_path
-from privreal.tasks.config import TaskConfig, from_dict
+from privreal.tasks.config import FORCE_ACTIONS, TaskConfig, from_dict
 from privreal.tasks.env import CRITIC_EXTRAS, OBS_LAYOUT
 from privreal.train.ppo import PPOConfig
 
@@ -106,6 +106,23 @@ def policy_from_checkpoint(ckpt: dict):
     actor.load_state_dict(ckpt["actor_state_dict"])
     actor.eval()
     return policy_fn(actor)
+
+
+def zero_force_outputs(actor_state: dict[str, torch.Tensor], num_actions: int = 9) -> str:
+    """Zero, in place, the actor's output rows for the virtual force (`FORCE_ACTIONS`): the
+    force's mean is then 0 N wherever the policy is (a Gaussian head's std is kept; a Beta
+    head, whose MLP outputs (2, num_actions), gets alpha = beta). Returns the layer's name.
+
+    The trainer does this when a promotion switches the force on. While the force is off its
+    outputs get no gradient and drift with the shared layers; switched on as they were, in
+    stage 1, they took ordinary success to 0 at once (docs/RESULTS.md, section 23).
+    """
+    weights = [k for k in actor_state if k.startswith("mlp.") and k.endswith(".weight")]
+    last = max(weights, key=lambda k: int(k.split(".")[1])).removesuffix(".weight")
+    for key in (f"{last}.weight", f"{last}.bias"):
+        param = actor_state[key]
+        param.view(-1, num_actions, *param.shape[1:])[:, FORCE_ACTIONS] = 0.0
+    return last
 
 
 def policy_fn(actor: MLPModel):

@@ -21,6 +21,7 @@ from tqdm import tqdm
 from privreal.curriculum import Curriculum
 from privreal.errors import BadInput
 from privreal.io.atomic import check_writable_dir, write_text_atomic
+from privreal.privileges import force_active
 from privreal.tasks.config import task_config
 from privreal.tasks.env import START_PLACES, BoxEnv
 from privreal.train import checkpoint
@@ -178,7 +179,10 @@ def train(s: TrainSettings) -> dict:
         st = venv.stats
         env_steps += st["steps"]
         cur_rate = curriculum.success_rate
+        force_was_on = force_active(curriculum.state.stage, cfg.privileges.force_in_stage1)
         changed = curriculum.update(it)
+        if force_active(curriculum.state.stage, cfg.privileges.force_in_stage1) > force_was_on:
+            checkpoint.zero_force_outputs(alg.actor.state_dict())  # the force starts at 0 N
         venv.apply_curriculum()
         if (it + 1) % s.eval_interval == 0 or it + 1 == s.iterations:
             alg.eval_mode()
