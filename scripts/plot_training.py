@@ -18,12 +18,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from summarize_training import number  # noqa: E402  (scripts/ is on a script's path)
 
 
 def read(path: str) -> dict[str, list[float]]:
     with open(path) as f:
         rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0]} if rows else {}
+    return {k: [number(r[k]) for r in rows] for k in rows[0]} if rows else {}  # empty: NaN
 
 
 def main(out: str, runs: list[str], from_m: float, marks: list[str]) -> None:
