@@ -108,10 +108,10 @@ def policy_from_checkpoint(ckpt: dict):
     return policy_fn(actor)
 
 
-def zero_force_outputs(actor_state: dict[str, torch.Tensor], num_actions: int = 9) -> str:
+def zero_force_outputs(actor_state: dict[str, torch.Tensor]) -> str:
     """Zero, in place, the actor's output rows for the virtual force (`FORCE_ACTIONS`): the
     force's mean is then 0 N wherever the policy is (a Gaussian head's std is kept; a Beta
-    head, whose MLP outputs (2, num_actions), gets alpha = beta). Returns the layer's name.
+    head, whose MLP outputs (2, actions), gets alpha = beta). Returns the layer's name.
 
     The trainer does this when a promotion switches the force on. While the force is off its
     outputs get no gradient and drift with the shared layers; switched on as they were, in
@@ -119,6 +119,7 @@ def zero_force_outputs(actor_state: dict[str, torch.Tensor], num_actions: int = 
     """
     weights = [k for k in actor_state if k.startswith("mlp.") and k.endswith(".weight")]
     last = max(weights, key=lambda k: int(k.split(".")[1])).removesuffix(".weight")
+    num_actions = layout()["num_actions"]
     for key in (f"{last}.weight", f"{last}.bias"):
         param = actor_state[key]
         param.view(-1, num_actions, *param.shape[1:])[:, FORCE_ACTIONS] = 0.0
