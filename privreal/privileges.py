@@ -100,15 +100,18 @@ def virtual_force(
     """World-frame force on the object's centre, (N, 3) N; zero where `on` is False.
 
     action_xy: (N, 2) in [-1, 1]; on: (N,) bool, the gate is open and the stage allows the
-    force; scale_n: (N,) N. push_dir: (N, 2) unit x-y directions (`footprint_normal`), or
-    None: any direction. Given it, the force pushes like a contact through a cone of
-    half-angle `cone_deg` (0-90 deg) around push_dir: a force outside the cone is projected
-    onto its nearer edge (nothing where that projection is negative), and a zero push_dir
-    gets no force. At 90 deg that removes only the component against push_dir; at atan(mu)
-    it is Coulomb's friction cone.
+    force; scale_n: (N,) N, the force's largest magnitude: an action outside the unit circle
+    is scaled onto it, so a diagonal gets scale_n, not sqrt(2) x scale_n. push_dir: (N, 2)
+    unit x-y directions (`footprint_normal`), or None: any direction. Given it, the force
+    pushes like a contact through a cone of half-angle `cone_deg` (0-90 deg) around push_dir:
+    a force outside the cone is projected onto its nearer edge (nothing where that projection
+    is negative), and a zero push_dir gets no force. At 90 deg that removes only the
+    component against push_dir; at atan(mu) it is Coulomb's friction cone.
     """
     force = np.zeros((len(action_xy), 3))
-    force[on, :2] = action_xy[on] * scale_n[on, None]
+    xy = action_xy[on]
+    xy = xy / np.maximum(1.0, np.linalg.norm(xy, axis=1, keepdims=True))
+    force[on, :2] = xy * scale_n[on, None]
     if push_dir is None:
         return force
     f = force[:, :2]

@@ -1,14 +1,15 @@
 """Branch a training checkpoint: a copy whose curriculum stage, scene or PPO settings change.
 
-    python scripts/branch_checkpoint.py SRC DST [--stage-3] [--demo-steps LO HI] [--neutral-force]
-        [--action-std FIRST:END=STD ...] [--privilege NAME=JSON ...] [--scene NAME=JSON ...]
-        [--ppo NAME=JSON ...]
+    python scripts/branch_checkpoint.py SRC DST [--stage-3 | --alpha A] [--demo-steps LO HI]
+        [--neutral-force] [--action-std FIRST:END=STD ...] [--privilege NAME=JSON ...]
+        [--scene NAME=JSON ...] [--ppo NAME=JSON ...]
 
 `privreal train --resume DST` then goes on from SRC's weights, normalizers, optimizer and
 iteration under the changed settings (a resume takes them from the checkpoint, not from the
 command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the curriculum's
 version up by one (episodes begun before do not count) and a history entry with no success
-rate, since no promotion made it.
+rate, since no promotion made it. `--alpha A` moves stage 2 to alpha A the same way, e.g.
+to keep the force's strength where a change to its law would move it.
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
 (`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window, its outcomes
 cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, e.g.
@@ -40,6 +41,7 @@ def branch(
     src: Path,
     dst: Path,
     stage_3: bool = False,
+    alpha: float | None = None,
     demo_steps: list[int] | None = None,
     privileges: dict | None = None,
     ppo: dict | None = None,
@@ -62,18 +64,21 @@ def branch(
             raise SystemExit(f"--action-std {first}:{end}={std}: not actions of 0:{len(std_param)}")
         std_param[first:end] = std
         changed[f"action_std_{first}:{end}"] = std
-    if stage_3:
+    if stage_3 or alpha is not None:
         state = infos["curriculum"]["state"]
         if state["stage"] != 2:
-            raise SystemExit(f"{src} is in stage {state['stage']}; --stage-3 branches stage 2")
-        alpha_min = infos["task_config"]["privileges"]["alpha_min"]
-        state.update(stage=3, delta_r=0.0, alpha=alpha_min, version=state["version"] + 1)
+            raise SystemExit(f"{src} is in stage {state['stage']}; --stage-3, --alpha: stage 2")
+        pc = infos["task_config"]["privileges"]
+        if alpha is not None and not pc["alpha_min"] <= alpha <= pc["alpha_start"]:
+            raise SystemExit(f"--alpha {alpha}: outside [{pc['alpha_min']}, {pc['alpha_start']}]")
+        stage, alpha = (3, pc["alpha_min"]) if stage_3 else (2, alpha)
+        state.update(stage=stage, delta_r=0.0, alpha=alpha, version=state["version"] + 1)
         state["history"].append(
             {
                 "iteration": infos["iteration"],
-                "stage": 3,
+                "stage": stage,
                 "delta_r": 0.0,
-                "alpha": alpha_min,
+                "alpha": alpha,
                 "demo_steps": state["demo_steps"],
                 "success_rate": None,
             }
@@ -136,7 +141,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("src", type=Path)
     parser.add_argument("dst", type=Path)
-    parser.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
+    moves = parser.add_mutually_exclusive_group()
+    moves.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
+    moves.add_argument("--alpha", type=float, default=None, help="stage 2 at this alpha")
     parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
     parser.add_argument("--privilege", type=_name_value, action="append", default=[])
     parser.add_argument("--scene", type=_name_value, action="append", default=[])
@@ -150,6 +157,7 @@ def main() -> None:
         args.src,
         args.dst,
         args.stage_3,
+        args.alpha,
         args.demo_steps,
         dict(args.privilege),
         dict(args.ppo),

@@ -18,7 +18,11 @@ ordinary start the episode step), the TCP's height above the table (cm) and the 
 from pointing down (deg) at the last step before the reflex, as medians and ranges, the hand's
 geoms that touched the box at the last step it pressed above the limit (episodes per geom:
 "panda_hand body" is the housing), and the median over those episodes of the hand's force on
-the box (x, y, z; N, world; median of the four steps).
+the box (x, y, z; N, world; median of the four steps). And success split by whether the
+box's drawn mass and friction let it slide under the virtual force's full strength at the
+stage played (its sliding friction mu m g below force_max_n x alpha, mu the larger of the box's
+and the table's coefficients, as MuJoCo takes it; stage 3 has no force, so every box is
+"above"): which starts the force could have pushed alone.
 `--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
 steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
 replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
@@ -37,6 +41,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from privreal.privileges import force_schedule
 from privreal.sim.scene import HAND_BODIES, TABLE_TOP_Z
 from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
@@ -78,6 +83,19 @@ def trace(
     env.reset(np.arange(episodes))
     start_step = np.maximum(env.demo_step, 0)
     limit = cfg.control.reflex_force_n
+    slide_n = _sliding_friction_n(env)
+    if own_stage and state["stage"] == 2:
+        pc = cfg.privileges
+        _, force_n = force_schedule(
+            np.array([state["alpha"]]),
+            pc.force_max_n,
+            pc.force_scales_with_alpha,
+            pc.force_fade_alpha,
+            pc.fade_shrinks_gate,
+        )
+        force_n = float(force_n[0])
+    else:
+        force_n = 0.0
     obs, _ = env.observe()
     tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
     active = np.ones(episodes, dtype=bool)
@@ -153,6 +171,22 @@ def trace(
             "until_overhang_m": None if np.isinf(hold_until_overhang_m) else hold_until_overhang_m,
         },
         "success": float(success.mean()),
+        "by_sliding_friction": {
+            "virtual_force_n": round(force_n, 2),
+            "sliding_friction_n_min_median_max": np.round(
+                np.percentile(slide_n, [0, 50, 100]), 2
+            ).tolist(),
+            **{
+                name: {
+                    "episodes": int(sel.sum()),
+                    "success": float(success[sel].mean()) if sel.any() else None,
+                }
+                for name, sel in (
+                    ("below_force", slide_n < force_n),
+                    ("above_force", slide_n >= force_n),
+                )
+            },
+        },
         "box_fell": float(fell.mean()),
         "after_steps": displacement,
         "first_10_steps_mean_move_action": first_means[:3].tolist(),
@@ -177,6 +211,15 @@ def trace(
             for by in ("table", "box")
         },
     }
+
+
+def _sliding_friction_n(env: BoxEnv) -> np.ndarray:
+    """Each env's box's sliding friction on the table, mu m g (n,) N: mu the larger of the box's
+    and the table's sliding coefficients (MuJoCo's rule for a contact's friction)."""
+    table = env.model.geom("table").id
+    mu = np.maximum(env._geom_friction[:, env._obj_geom, 0], env.model.geom_friction[table, 0])
+    g = -env.model.opt.gravity[2]
+    return mu * env._body_mass[:, env._obj_body] * g
 
 
 def _hand_geoms_on_object(env: BoxEnv, m: mujoco.MjModel, data: mujoco.MjData, i: int) -> list[str]:

@@ -200,13 +200,13 @@ def test_footprint_normal_points_from_the_hand_to_the_nearest_side_and_is_zero_o
     [
         ((0.0, 1.0), (0.0, 1.0), 90.0, (0.0, 3.0)),  # hand at -y: +y pushes away, kept
         ((0.0, 1.0), (0.0, -1.0), 90.0, (0.0, 0.0)),  # toward the hand: removed
-        ((0.0, 1.0), (1.0, -1.0), 90.0, (3.0, 0.0)),  # the sideways part stays
+        ((0.0, 1.0), (1.0, -1.0), 90.0, (2.121320, 0.0)),  # 3 N at -45 deg: sideways stays
         ((0.6, 0.8), (0.0, -1.0), 90.0, (1.44, -1.08)),  # (0, -3) + 2.4 N x (0.6, 0.8)
         ((0.0, 0.0), (0.0, -1.0), 90.0, (0.0, 0.0)),  # hand over the box: nothing
-        # 30 deg: (3, 3) is 45 deg off +y, onto the edge (sin 30, cos 30): 3 x 1.366 N along it
-        ((0.0, 1.0), (1.0, 1.0), 30.0, (2.049038, 3.549038)),
-        ((0.0, 1.0), (-1.0, 1.0), 30.0, (-2.049038, 3.549038)),
-        ((0.0, 1.0), (0.5, 1.0), 30.0, (1.5, 3.0)),  # 26.6 deg: inside, kept
+        # 30 deg: 3 N at 45 deg off +y, onto the edge (sin 30, cos 30): 3 / sqrt 2 x 1.366 N
+        ((0.0, 1.0), (1.0, 1.0), 30.0, (1.448889, 2.509549)),
+        ((0.0, 1.0), (-1.0, 1.0), 30.0, (-1.448889, 2.509549)),
+        ((0.0, 1.0), (0.5, 1.0), 30.0, (1.341641, 2.683282)),  # 26.6 deg: inside, 3 N kept
         ((0.0, 1.0), (1.0, 0.0), 30.0, (0.75, 1.299038)),  # across: 3 x sin 30 on the edge
         # The hand beyond the box's +x end: +y is 90 deg off, 3 x sin 30 N along the edge
         ((-1.0, 0.0), (0.0, 1.0), 30.0, (-1.299038, 0.75)),
@@ -220,7 +220,8 @@ def test_virtual_force_through_a_cone(push_dir, action, cone_deg, expected):
     off = virtual_force(action, np.array([False]), np.array([3.0]), push_dir, cone_deg)
     np.testing.assert_array_equal(off, 0.0)
     free = virtual_force(action, np.array([True]), np.array([3.0]))
-    np.testing.assert_allclose(free[0], [*(3.0 * action[0]), 0.0])
+    np.testing.assert_allclose(free[0], [*(3.0 * action[0] / max(1.0, np.hypot(*action[0]))), 0.0])
+    assert np.linalg.norm(free[0]) <= 3.0 + 1e-9, "never more than scale_n"
 
 
 def test_force_schedule_keeps_the_gate_and_fades_the_force_below_fade_alpha():

@@ -185,6 +185,22 @@ def test_a_force_through_a_cone_cannot_push_the_box_across_the_hand(
         assert np.linalg.norm(moved[:2]) < 1e-3, moved
 
 
+@pytest.mark.parametrize(("alpha", "slides"), [(0.45, False), (0.85, True)])
+def test_a_diagonal_force_is_no_stronger_than_force_max_n_times_alpha(alpha, slides):
+    """The force commanded at full along x and y at once, the box under the TCP (12 cm from
+    its centre, inside the gate from alpha 0.4). At alpha 0.45 it is 6 x 0.45 = 2.7 N, under
+    the nominal box's sliding friction (0.3 kg x 9.81 x 1.0 = 2.9 N); scaled per axis it was
+    sqrt(2) x 2.7 = 3.8 N and slid it. At 0.85 (5.1 N) it slides the box at 45 deg."""
+    env = make_env(stage=2, delta_r=0.0, alpha=alpha)
+    moved = _push(env, (1.0, 1.0), steps=1)
+    assert env.gate[0], "the gate is open: only the force's strength differs"
+    moved += _push(env, (1.0, 1.0), steps=9)
+    if slides:
+        assert moved[0] > 0.01 and moved[1] == pytest.approx(moved[0], rel=0.2), moved
+    else:
+        assert np.linalg.norm(moved[:2]) < 1e-3, moved
+
+
 def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():
     # alpha = 0.06 admits 1.8 cm; the hand starts about 18 cm from the box centre.
     for stage, alpha in ((2, 0.06), (3, 0.85), (1, 0.85)):
