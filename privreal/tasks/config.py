@@ -35,7 +35,8 @@ class ControlConfig:
             frame, kept within max_lead_rad of the TCP's;
       [6]   gripper: close if a < 0, else open (IsaacLab's binary gripper); the per-finger
             opening target moves to 0 or 0.04 m at finger_speed_mps;
-      [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only).
+      [7:9] virtual force on the object in world x, y, times `force_max_n` (stage 2 only;
+            a vector longer than 1 is scaled to length 1).
 
     The target pose starts at the reset pose, so a = 0 holds it and any start state (e.g. a
     pre-grasp start with the hand turned 90 deg) is stable under a neutral policy; absolute
@@ -130,7 +131,11 @@ class PrivilegeConfig:
     alpha_min: float = 0.06
     delta_p_m: float = 0.3
     delta_v_mps: float = 0.25
-    force_max_n: float = 6.0  # above sliding friction (~3 N), below tipping the box (~7 N)
+    # The force's largest magnitude in any direction (N), times alpha with
+    # force_scales_with_alpha: above the nominal box's sliding friction (~3 N), below tipping
+    # it (~7 N). Before session 28 a diagonal action got sqrt(2) of it (docs/RESULTS.md,
+    # section 25).
+    force_max_n: float = 6.0
     force_scales_with_alpha: bool = True
     # None: the gate's distance is from the TCP to the box's centre. A value h (m): from the
     # TCP to the box's nearest point, and the gate stays shut while the TCP is more than
