@@ -41,7 +41,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from privreal.privileges import force_schedule
 from privreal.sim.scene import HAND_BODIES, TABLE_TOP_Z
 from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
@@ -84,18 +83,7 @@ def trace(
     start_step = np.maximum(env.demo_step, 0)
     limit = cfg.control.reflex_force_n
     slide_n = _sliding_friction_n(env)
-    if own_stage and state["stage"] == 2:
-        pc = cfg.privileges
-        _, force_n = force_schedule(
-            np.array([state["alpha"]]),
-            pc.force_max_n,
-            pc.force_scales_with_alpha,
-            pc.force_fade_alpha,
-            pc.fade_shrinks_gate,
-        )
-        force_n = float(force_n[0])
-    else:
-        force_n = 0.0
+    force_n = np.where(env.stage == 2, env.privilege_schedule()[1], 0.0)  # (episodes,) N
     obs, _ = env.observe()
     tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
     active = np.ones(episodes, dtype=bool)
@@ -172,7 +160,7 @@ def trace(
         },
         "success": float(success.mean()),
         "by_sliding_friction": {
-            "virtual_force_n": round(force_n, 2),
+            "virtual_force_n": round(float(force_n.max()), 2),
             "sliding_friction_n_min_median_max": np.round(
                 np.percentile(slide_n, [0, 50, 100]), 2
             ).tolist(),

@@ -260,6 +260,18 @@ class BoxEnv:
     def _force_active(self) -> np.ndarray:
         return force_active(self.stage, self.force_in_stage1)
 
+    def privilege_schedule(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each env's gate alpha (N,) and the virtual force's strength (N,) N at its curriculum
+        alpha (`privileges.force_schedule`; whether its stage has the force is apart)."""
+        pc = self.cfg.privileges
+        return force_schedule(
+            self.alpha,
+            pc.force_max_n,
+            pc.force_scales_with_alpha,
+            pc.force_fade_alpha,
+            pc.fade_shrinks_gate,
+        )
+
     # ----------------------------------------------------------------- reset
     def reset(self, ids: np.ndarray) -> None:
         """Reset environments `ids` (sorted unique) with fresh randomization."""
@@ -705,13 +717,7 @@ class BoxEnv:
         v_obj = self._qvel[:, self._obj_dadr : self._obj_dadr + 3].copy()
         v_tcp = (p_tcp - self.tcp_prev) / self.dt
         pc = cfg.privileges
-        gate_alpha, force_n = force_schedule(
-            self.alpha,
-            pc.force_max_n,
-            pc.force_scales_with_alpha,
-            pc.force_fade_alpha,
-            pc.fade_shrinks_gate,
-        )
+        gate_alpha, force_n = self.privilege_schedule()
         if pc.gate_over_top_m is None:
             p_gate = p_obj
         else:
