@@ -20,9 +20,9 @@ geoms that touched the box at the last step it pressed above the limit (episodes
 "panda_hand body" is the housing), and the median over those episodes of the hand's force on
 the box (x, y, z; N, world; median of the four steps). And success split by whether the
 box's drawn mass and friction let it slide under the virtual force's full strength at the
-stage played (its sliding friction mu m g below force_max_n x alpha, mu the larger of the box's
-and the table's coefficients, as MuJoCo takes it; stage 3 has no force, so every box is
-"above"): which starts the force could have pushed alone.
+stage played (its sliding friction mu m g below force_max_n x alpha where the stage has the
+force, mu the larger of the box's and the table's coefficients, as MuJoCo takes it; stage 3
+has no force, so every box is "above"): which starts the force could have pushed alone.
 `--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
 steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
 replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
@@ -83,7 +83,7 @@ def trace(
     start_step = np.maximum(env.demo_step, 0)
     limit = cfg.control.reflex_force_n
     slide_n = _sliding_friction_n(env)
-    force_n = np.where(env.stage == 2, env.privilege_schedule()[1], 0.0)  # (episodes,) N
+    force_n = np.where(env._force_active(), env.privilege_schedule()[1], 0.0)  # (episodes,) N
     obs, _ = env.observe()
     tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
     active = np.ones(episodes, dtype=bool)
