@@ -82,8 +82,8 @@ def trace(
     env.reset(np.arange(episodes))
     start_step = np.maximum(env.demo_step, 0)
     limit = cfg.control.reflex_force_n
-    slide_n = _sliding_friction_n(env)
-    force_n = np.where(env._force_active(), env.privilege_schedule()[1], 0.0)  # (episodes,) N
+    slide_n = env.box_sliding_friction_n()
+    force_n = np.where(env.force_active(), env.privilege_schedule()[1], 0.0)  # (episodes,) N
     obs, _ = env.observe()
     tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
     active = np.ones(episodes, dtype=bool)
@@ -199,15 +199,6 @@ def trace(
             for by in ("table", "box")
         },
     }
-
-
-def _sliding_friction_n(env: BoxEnv) -> np.ndarray:
-    """Each env's box's sliding friction on the table, mu m g (n,) N: mu the larger of the box's
-    and the table's sliding coefficients (MuJoCo's rule for a contact's friction)."""
-    table = env.model.geom("table").id
-    mu = np.maximum(env._geom_friction[:, env._obj_geom, 0], env.model.geom_friction[table, 0])
-    g = -env.model.opt.gravity[2]
-    return mu * env._body_mass[:, env._obj_body] * g
 
 
 def _hand_geoms_on_object(env: BoxEnv, m: mujoco.MjModel, data: mujoco.MjData, i: int) -> list[str]:

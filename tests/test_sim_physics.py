@@ -19,13 +19,24 @@ WIDE_TABLE_HALF_XY = (0.3, 0.25)  # the scene's default table, pivot-grasp's
 
 
 def make_env(
-    stage: int, delta_r: float, alpha: float = 0.85, reflex: bool = True, **privileges
+    stage: int,
+    delta_r: float,
+    alpha: float = 0.85,
+    reflex: bool = True,
+    box_mass_kg: float = SceneConfig.box_mass_kg,
+    box_friction: float = SceneConfig.friction,
+    **privileges,
 ) -> BoxEnv:
     """One push-grasp env with the hand pointing down (the scene's default start), so the
     fingers' lower edge is 2 cm below the TCP. reflex False: no reflex (to press on)."""
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(
-        scene=dataclasses.replace(cfg.scene, initial_arm_q=SceneConfig().initial_arm_q)
+        scene=dataclasses.replace(
+            cfg.scene,
+            initial_arm_q=SceneConfig().initial_arm_q,
+            box_mass_kg=box_mass_kg,
+            friction=box_friction,
+        )
     )
     if not reflex:
         cfg = cfg.replace(control=dataclasses.replace(cfg.control, reflex_force_n=None))
@@ -199,6 +210,32 @@ def test_a_diagonal_force_is_no_stronger_than_force_max_n_times_alpha(alpha, sli
         assert moved[0] > 0.01 and moved[1] == pytest.approx(moved[0], rel=0.2), moved
     else:
         assert np.linalg.norm(moved[:2]) < 1e-3, moved
+
+
+@pytest.mark.parametrize(
+    ("box_friction", "friction_n"),
+    [
+        (1.0, 0.4 * 9.81 * 1.0),  # 3.92 N
+        (0.6, 0.4 * 9.81 * 1.0),  # the table's 1.0: MuJoCo takes the larger coefficient
+        (1.3, 0.4 * 9.81 * 1.3),  # 5.10 N
+    ],
+)
+def test_the_box_slides_under_a_push_above_its_sliding_friction(box_friction, friction_n):
+    """A 0.4 kg box on the table (mu 1.0): its sliding friction mu m g is computed by hand.
+    The virtual force at 0.9 of it leaves the box still; at 1.1 it slides."""
+    env = make_env(stage=2, delta_r=0.0, box_mass_kg=0.4, box_friction=box_friction)
+    assert env.box_sliding_friction_n() == pytest.approx([friction_n], rel=1e-3)
+    for share, slides in ((0.9, False), (1.1, True)):
+        env = make_env(
+            stage=2,
+            delta_r=0.0,
+            box_mass_kg=0.4,
+            box_friction=box_friction,
+            force_max_n=share * friction_n,
+            force_scales_with_alpha=False,
+        )
+        moved = np.linalg.norm(_push(env, (1.0, 0.0))[:2])
+        assert (moved > 0.01) if slides else (moved < 1e-3), (share, moved)
 
 
 def test_virtual_force_has_no_effect_with_gate_shut_or_outside_stage2():

@@ -257,8 +257,19 @@ class BoxEnv:
         self._demo_rows = rows  # the states demo starts draw from
         self._demo_keep_rows = np.flatnonzero(at >= lo)  # ... and those the keep share does
 
-    def _force_active(self) -> np.ndarray:
+    def force_active(self) -> np.ndarray:
+        """Whether each env's stage has the virtual force (N,) bool."""
         return force_active(self.stage, self.force_in_stage1)
+
+    def box_sliding_friction_n(self) -> np.ndarray:
+        """Each env's box's sliding friction on the table, mu m g (N,) N, as drawn at its last
+        reset: mu the larger of the box's and the table's sliding coefficients (MuJoCo's rule
+        for a contact's friction). A push must exceed it to slide the box."""
+        table = self.model.geom("table").id
+        mu = np.maximum(
+            self._geom_friction[:, self._obj_geom, 0], self.model.geom_friction[table, 0]
+        )
+        return mu * self._body_mass[:, self._obj_body] * -self.model.opt.gravity[2]
 
     def privilege_schedule(self) -> tuple[np.ndarray, np.ndarray]:
         """Each env's gate alpha (N,) and the virtual force's strength (N,) N at its curriculum
@@ -729,7 +740,7 @@ class BoxEnv:
         self.gate = gate_open(distance, v_obj, v_tcp, gate_alpha, pc.delta_p_m, pc.delta_v_mps)
         if pc.gate_on_touch:  # the last substep's contacts
             self.gate |= (self.hand_object_contact()[0] > 0) & np.isfinite(distance)
-        self.gate &= self._force_active()
+        self.gate &= self.force_active()
         if pc.force_only_on_resting_box:
             self.gate &= self.box_resting() & ~self.pads_hold()
         push_dir = None  # any direction
