@@ -81,6 +81,18 @@ def test_play_json(trained):
     assert "mean_return" in out
 
 
+def test_the_shipped_push_grasp_policy_succeeds_without_privileges():
+    """policies/push_grasp.pt (0.82 over 100 episodes, docs/RESULTS.md section 26) loads and
+    lifts the box without privileges: 5 of these 8 here; an untrained policy lifts none. The
+    bound leaves room for another CPU's rounding to change an episode or two."""
+    shipped = Path(__file__).resolve().parents[1] / "policies" / "push_grasp.pt"
+    result = run("play", str(shipped), "--episodes", "8", "--seed", "123", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert out["task"] == "push-grasp" and out["episodes"] == 8
+    assert out["success_rate"] >= 0.25, out
+
+
 def test_checkpoint_rebuilds_the_same_env(trained):
     from privreal.tasks.config import task_config
     from privreal.train import checkpoint
