@@ -6,6 +6,7 @@ from pathlib import Path
 REPO_ROOT = Path(__file__).resolve().parents[1]
 ROBOTS_DIR = REPO_ROOT / "robots"
 CALIBRATION_DIR = REPO_ROOT / "calibration"
+POLICIES_DIR = REPO_ROOT / "policies"  # the shipped policies (docs/RESULTS.md)
 
 
 def example_robot_data_dir() -> Path:

@@ -1,6 +1,7 @@
 """Branch a training checkpoint: a copy whose curriculum stage, scene or PPO settings change.
 
-    python scripts/branch_checkpoint.py SRC DST [--stage-3 | --alpha A] [--demo-steps LO HI]
+    python scripts/branch_checkpoint.py SRC DST [--stage-3 | --alpha A | --task TASK]
+        [--demo-steps LO HI]
         [--neutral-force] [--action-std FIRST:END=STD ...] [--privilege NAME=JSON ...]
         [--scene NAME=JSON ...] [--ppo NAME=JSON ...]
 
@@ -9,7 +10,11 @@ iteration under the changed settings (a resume takes them from the checkpoint, n
 command line). `--stage-3` ends stage 2 where it is: alpha to its floor, the curriculum's
 version up by one (episodes begun before do not count) and a history entry with no success
 rate, since no promotion made it. `--alpha A` moves stage 2 to alpha A the same way, e.g.
-to keep the force's strength where a change to its law would move it.
+to keep the force's strength where a change to its law would move it. `--task TASK`
+carries SRC's weights, normalizers and optimizer over to another task (e.g. pivot-grasp from
+a push-grasp policy): the task's name and its scene's table and walls, the curriculum back to
+its first state (`Curriculum` of the same mode), windows cleared and a history entry, as a
+promotion would; every other setting (privileges, reward, PPO) stays SRC's.
 `--demo-steps` draws the demo starts from those control steps of the scripted rollouts only
 (`PrivilegeConfig.pregrasp_demo_steps`, and the curriculum state's window, its outcomes
 cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, e.g.
@@ -32,7 +37,7 @@ from pathlib import Path
 
 from privreal.curriculum import Curriculum
 from privreal.sim.scene import SceneConfig
-from privreal.tasks.config import PrivilegeConfig
+from privreal.tasks.config import TASKS, PrivilegeConfig, task_config
 from privreal.train import checkpoint
 from privreal.train.ppo import PPOConfig
 
@@ -48,10 +53,42 @@ def branch(
     scene: dict | None = None,
     neutral_force: bool = False,
     action_std: dict[tuple[int, int], float] | None = None,
+    task: str | None = None,
 ) -> dict:
     ckpt = checkpoint.load(src)
     infos = ckpt["infos"]
     changed = {}
+    if task is not None:
+        target = task_config(task).scene
+        infos["task"] = infos["task_config"]["task"] = task
+        for name in ("table_half_xy", "walls"):
+            value = getattr(target, name)
+            infos["task_config"]["scene"][name] = list(value) if isinstance(value, tuple) else value
+        cfg = checkpoint.task_config_of(ckpt)
+        fresh = Curriculum(infos["curriculum"]["mode"], cfg.privileges)
+        state = infos["curriculum"]["state"]
+        first = fresh.state
+        state.update(
+            stage=first.stage,
+            delta_r=first.delta_r,
+            alpha=first.alpha,
+            version=state["version"] + 1,
+        )
+        state["history"].append(
+            {
+                "iteration": infos["iteration"],
+                "stage": first.stage,
+                "delta_r": first.delta_r,
+                "alpha": first.alpha,
+                "demo_steps": state["demo_steps"],
+                "success_rate": None,
+                "task": task,
+            }
+        )
+        infos["curriculum"]["window"] = []
+        infos["curriculum"]["demo_window"] = []
+        changed["task"] = task
+        changed["curriculum"] = {k: v for k, v in state.items() if k != "history"}
     if neutral_force:
         changed["neutral_force"] = checkpoint.zero_force_outputs(ckpt["actor_state_dict"])
     std_param = ckpt["actor_state_dict"].get("distribution.std_param")
@@ -144,6 +181,7 @@ def main() -> None:
     moves = parser.add_mutually_exclusive_group()
     moves.add_argument("--stage-3", action="store_true", help="end stage 2: alpha to its floor")
     moves.add_argument("--alpha", type=float, default=None, help="stage 2 at this alpha")
+    moves.add_argument("--task", choices=TASKS, default=None, help="another task, from stage 1")
     parser.add_argument("--demo-steps", type=int, nargs=2, default=None, metavar=("LO", "HI"))
     parser.add_argument("--privilege", type=_name_value, action="append", default=[])
     parser.add_argument("--scene", type=_name_value, action="append", default=[])
@@ -164,6 +202,7 @@ def main() -> None:
         dict(args.scene),
         args.neutral_force,
         dict(args.action_std),
+        args.task,
     )
     print(json.dumps(changed))
 

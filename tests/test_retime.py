@@ -77,10 +77,13 @@ def test_smooth_and_reduce_keeps_ends_and_tolerance():
     rng = np.random.default_rng(0)
     dense = random_smooth_path(5, n_waypoints=3000)
     noisy = dense + rng.normal(0, 1e-3, dense.shape)
-    wp = smooth_and_reduce(noisy, dt=1 / 300, cutoff_hz=5.0, tolerance_rad=2e-3)
-    assert 3 <= len(wp) < 300
+    wp, times = smooth_and_reduce(noisy, dt=1 / 300, cutoff_hz=5.0, tolerance_rad=2e-3)
+    assert 3 <= len(wp) < 300 and times.shape == (len(wp),)
     np.testing.assert_array_equal(wp[0], noisy[0])
     np.testing.assert_array_equal(wp[-1], noisy[-1])
+    # the dense path's sample times: from 0 to the last row's, on its 1/300 s grid
+    assert times[0] == 0.0 and times[-1] == pytest.approx(2999 / 300)
+    assert np.all(np.diff(times) > 0) and np.allclose(times * 300, np.round(times * 300))
     # every waypoint lies within 5 mrad of the clean path (noise sigma 1 mrad is filtered out)
     gap = np.abs(wp[:, None, :] - dense[None, :, :]).max(axis=2).min(axis=1)
     assert gap.max() < 5e-3
@@ -109,3 +112,32 @@ def test_random_paths_pass_the_independent_checker(seed, n_waypoints, robot, saf
     np.testing.assert_array_equal(seg.q[0], wp[0])
     np.testing.assert_allclose(seg.q[-1], wp[-1], atol=1e-9)
     assert np.all(seg.dq[[0, -1]] == 0) and np.all(seg.ddq[[0, -1]] == 0)
+
+
+def test_a_recorded_pace_caps_the_stream_where_it_was_slow_and_only_there():
+    # Joint 1 moves 0.2 rad at 0.05 rad/s (4 s), then 0.6 rad at 0.5 rad/s (1.2 s): both well
+    # under the limit at safety 0.5 (1.06 rad/s), which alone would take about 0.9 s.
+    slow, fast = np.linspace(0.0, 0.2, 41), np.linspace(0.2, 0.8, 61)[1:]
+    angle = np.r_[slow, fast]
+    times = np.r_[np.linspace(0.0, 4.0, 41), 4.0 + np.linspace(0.0, 1.2, 61)[1:]]
+    wp = HOME_Q + np.outer(angle, [1, 0, 0, 0, 0, 0, 0])
+    free = retime(wp, PANDA, safety=0.5).segment
+    paced = retime(wp, PANDA, safety=0.5, waypoint_times_s=times).segment
+    assert free.duration_s < 1.2
+    assert paced.duration_s >= 5.2 - 0.01  # rest to rest: no part is quicker than recorded
+    travelled = paced.q[:, 0] - HOME_Q[0]
+    # within the slow part the joint never passes its recorded 0.05 rad/s (1 % for ruckig; the
+    # jerk limit blurs the change of pace over the last 0.01 rad)...
+    assert np.abs(paced.dq[travelled < 0.19, 0]).max() <= 0.05 * 1.01
+    # ...and then speeds up to the fast part's pace, not held at the slow one
+    assert np.abs(paced.dq[:, 0]).max() == pytest.approx(0.5, rel=0.02)
+    checks = check_segment(paced, PANDA, table=PLANE)
+    assert failed_necessary(checks) == set()
+
+
+def test_waypoint_times_must_match_the_waypoints_and_not_go_back():
+    wp = random_smooth_path(1, n_waypoints=5)
+    with pytest.raises(BadInput, match="waypoint_times_s"):
+        retime(wp, PANDA, waypoint_times_s=np.arange(4.0))
+    with pytest.raises(BadInput, match="waypoint_times_s"):
+        retime(wp, PANDA, waypoint_times_s=np.array([0.0, 1.0, 0.5, 2.0, 3.0]))

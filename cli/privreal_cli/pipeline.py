@@ -78,19 +78,13 @@ def distill(
             rnd, object_pose_center=tuple(parse_floats(object_pose, 3, "--object-pose"))
         )
     cfg = cfg.replace(randomization=rnd)
-    provenance = {
-        "checkpoint": str(checkpoint),
-        "checkpoint_sha256": ckpt_io.sha256(checkpoint),
-        "checkpoint_iteration": ckpt["infos"]["iteration"],
-        "training_seed": ckpt["infos"]["seed"],
-    }
     summary = run_distill(
         ckpt_io.policy_from_checkpoint(ckpt),
         cfg,
         DistillConfig(episodes=episodes, seed=seed, robot=robot),
         out,
         start_q=q0,
-        provenance=provenance,
+        provenance=ckpt_io.provenance(checkpoint, ckpt),
     )
     if json_out:
         emit_json(summary)

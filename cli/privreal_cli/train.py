@@ -11,7 +11,6 @@ from privreal_cli.common import command, emit_json, log
 def register(app: typer.Typer) -> None:
     app.command("train")(train_command)
     app.command("play")(play_command)
-    app.command("demo")(demo_command)
 
 
 @command
@@ -107,77 +106,3 @@ def play_command(
             f"{episodes} episodes, mean return {result['mean_return']:.2f}, "
             f"reflex stops {result['reflex_rate']:.2f}"
         )
-
-
-@command
-def demo_command(
-    out: Path = typer.Option(Path("runs/demo"), help="Output folder."),
-    json_out: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
-) -> None:
-    """The main job on the bundled defaults, end to end, in under a minute on 2 cores.
-
-    1. A short push-grasp training with the full curriculum, then play without privileges.
-    2. distill -> validate -> export of the scripted cube pick (privreal.tasks.scripted):
-       the distillation toolchain on a policy that succeeds, until a trained one ships.
-    """
-    from privreal.distill.pipeline import DistillConfig, distill
-    from privreal.io.franka_csv import export_franka_csv
-    from privreal.io.library import read_library
-    from privreal.report import validate_library
-    from privreal.robot.limits import load_limits
-    from privreal.tasks.scripted import cube_config, pick_and_lift
-    from privreal.train import checkpoint
-    from privreal.train.evaluate import evaluate
-    from privreal.train.trainer import TrainSettings, train
-
-    summary = train(
-        TrainSettings(
-            task="push-grasp",
-            curriculum="full",
-            num_envs=64,
-            iterations=10,
-            seed=0,
-            out=out,
-            eval_interval=5,
-        )
-    )
-    ckpt = checkpoint.load(Path(summary["checkpoint"]))
-    played = evaluate(
-        checkpoint.policy_from_checkpoint(ckpt),
-        checkpoint.task_config_of(ckpt),
-        episodes=8,
-        seed=123,
-    )
-    library_path = out / "cube_pick.mcap"
-    distilled = distill(
-        pick_and_lift,
-        cube_config("default"),
-        DistillConfig(episodes=16),
-        library_path,
-        provenance={"policy": "privreal.tasks.scripted"},
-    )
-    library = read_library(library_path)
-    limits = load_limits("panda")
-    report = validate_library(library, limits)
-    best = library.most_robust()
-    export_franka_csv(best, limits, out / "replay", library.provenance)
-    result = {
-        "train": summary,
-        "play": played,
-        "distill": distilled,
-        "validate_ok": report["ok"],
-        "export": str(out / "replay"),
-    }
-    if json_out:
-        emit_json(result)
-        return
-    cur = summary["curriculum"]
-    typer.echo(
-        f"train: {summary['iterations']} iterations, {summary['env_steps']} env steps, stage "
-        f"{cur['stage']} (delta_r {cur['delta_r']:.1f} m, alpha {cur['alpha']:.2f}); play "
-        f"without privileges: success {played['success_rate']:.2f}\n"
-        f"distill (scripted cube pick): {distilled['successes']}/{distilled['rollouts']} "
-        f"rollouts succeeded, {distilled['trajectories']} trajectories in {library_path}; "
-        f"validate: {'all pass' if report['ok'] else 'FAIL'}; exported {best.id} "
-        f"(replay success {best.replay_success_rate:.2f}) to {out / 'replay'}"
-    )

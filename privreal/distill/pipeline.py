@@ -36,7 +36,10 @@ class DistillConfig:
     # torque rate (M(q) * jerk) reaches 6-10x its 1000 Nm/s limit on these paths; jerk at
     # 0.5 * 0.06 = 3 % of the limit keeps it near 0.6 of its limit (docs/benchmarks.md).
     jerk_scale: float = 0.06
-    smoothing_cutoff_hz: float = 2.0
+    # Low-pass of the recorded joint path, Hz. 2 Hz moved the hand up to 2.5 cm off the
+    # policy's path (0.023-0.026 rad) and no distilled push-grasp replayed to a success; 4 Hz
+    # keeps it within about 1 cm (docs/RESULTS.md, section 27).
+    smoothing_cutoff_hz: float = 4.0
     reduction_tolerance_rad: float = 2e-3
     grasp_force_n: float = 20.0
     replay_perturbations: int = 8
@@ -139,16 +142,15 @@ def _trajectory(
     current = start_q
     for piece in pieces:
         if isinstance(piece, PathPiece):
-            waypoints = (
-                piece.q
-                if len(piece.q) <= 2
-                else smooth_and_reduce(
+            if len(piece.q) <= 2:  # a move to the rollout's first pose: as fast as allowed
+                waypoints, times = piece.q, None
+            else:  # the policy's own motion: never faster than it moved
+                waypoints, times = smooth_and_reduce(
                     piece.q, piece.dt_s, dcfg.smoothing_cutoff_hz, dcfg.reduction_tolerance_rad
                 )
-            )
             # Start exactly where the previous segment ended (ruckig lands within ~1e-8 rad).
             waypoints = np.vstack([current, waypoints[1:]])
-            seg = retime(waypoints, retime_limits, dcfg.safety).segment
+            seg = retime(waypoints, retime_limits, dcfg.safety, waypoint_times_s=times).segment
             current = seg.q[-1]
             steps.append(ArmSegment(q=seg.q, dq=seg.dq, ddq=seg.ddq, payload_kg=piece.payload_kg))
         else:

@@ -37,8 +37,9 @@ class RetimeResult:
     path_deviation_rad: float
 
 
-def dedupe(waypoints: np.ndarray) -> np.ndarray:
-    """Waypoints (N, 7) without consecutive repeats; the last row stays exactly waypoints[-1]."""
+def dedupe(waypoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoints (N, 7) without consecutive repeats, and the indices (M,) of the rows kept; the
+    last row stays exactly waypoints[-1]."""
     keep = [0]
     for i in range(1, len(waypoints)):
         if np.max(np.abs(waypoints[i] - waypoints[keep[-1]])) > SAME_WAYPOINT_RAD:
@@ -46,7 +47,21 @@ def dedupe(waypoints: np.ndarray) -> np.ndarray:
     out = waypoints[keep].copy()
     if len(out) > 1:
         out[-1] = waypoints[-1]
-    return out
+    return out, np.asarray(keep)
+
+
+def _path_speed_cap(waypoints: np.ndarray, times_s: np.ndarray):
+    """s -> the path speed (joint distance per second, as `path_through` measures s) at which
+    the recorded motion went from waypoint to waypoint (M, 7) at times_s (M,) s, constant
+    between two waypoints; unbounded between two passed at the same time."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))]
+    dt = np.diff(times_s)
+    speed = np.divide(np.diff(s), dt, out=np.full(len(dt), np.inf), where=dt > 0)
+
+    def cap(at: float) -> float:
+        return float(speed[np.clip(np.searchsorted(s, at, side="right") - 1, 0, len(dt) - 1)])
+
+    return cap
 
 
 class _Bounds:
@@ -113,13 +128,17 @@ def retime(
     safety: float = 0.5,
     knot_spacing_s: float = 0.02,
     gridpoints: int | None = None,
+    waypoint_times_s: np.ndarray | None = None,
 ) -> RetimeResult:
     """Retime waypoints (N, 7) rad into a rest-to-rest 1 kHz stream.
 
     safety: fraction (0, 1] of libfranka's effective velocity, acceleration and jerk limits
     used. knot_spacing_s: toppra time between ruckig knots, s. gridpoints: toppra stages
-    (default 10 per waypoint interval, 500 .. 1000). The stream starts exactly at waypoints[0]
-    and ends at rest at waypoints[-1]; its backward differences at 1 ms obey the limits.
+    (default 10 per waypoint interval, 500 .. 1000). waypoint_times_s: (N,) s, when a recorded
+    motion passed each waypoint: the stream then never goes faster along the path than it
+    did (a push keeps the pace the box moved at); None: as fast as the limits allow. The
+    stream starts exactly at waypoints[0] and ends at rest at waypoints[-1]; its backward
+    differences at 1 ms obey the limits.
     """
     waypoints = np.asarray(waypoints, dtype=float)
     if waypoints.ndim != 2 or waypoints.shape[1] != ARM_DOF or len(waypoints) == 0:
@@ -128,13 +147,22 @@ def retime(
         raise BadInput("waypoints contain NaN or infinite values; clean the path first")
     if not 0.0 < safety <= 1.0:
         raise BadInput(f"safety must be in (0, 1], got {safety}")
-    path_wp = dedupe(waypoints)
+    if waypoint_times_s is not None:
+        waypoint_times_s = np.asarray(waypoint_times_s, dtype=float)
+        if waypoint_times_s.shape != (len(waypoints),) or np.any(np.diff(waypoint_times_s) < 0):
+            raise BadInput(
+                f"waypoint_times_s must be {len(waypoints)} non-decreasing times, got "
+                f"shape {waypoint_times_s.shape}"
+            )
+    path_wp, kept = dedupe(waypoints)
+    times = None if waypoint_times_s is None else waypoint_times_s[kept]
     if len(path_wp) == 1:
         q = np.repeat(waypoints[:1], N_REST + 1, axis=0)
         seg = ArmSegment(q=q, dq=np.zeros_like(q), ddq=np.zeros_like(q))
         return RetimeResult(segment=seg, toppra_duration_s=0.0, path_deviation_rad=0.0)
     if len(path_wp) == 2:
         path_wp = np.vstack([path_wp[0], path_wp.mean(axis=0), path_wp[1]])
+        times = None if times is None else np.r_[times[0], times.mean(), times[1]]
     bounds = _Bounds(limits, safety)
     a_max = safety * (1 - ROUNDING_MARGIN) * limits.ddq_max_effective
     j_max = safety * (1 - ROUNDING_MARGIN) * limits.dddq_max_effective
@@ -146,7 +174,11 @@ def retime(
         pad = ENVELOPE_PAD_RAD + safety * limits.velocity_model.vmax * knot_spacing_s
         velocity = _toppra_bounds(bounds, pad)
     traj = time_optimal(
-        path_through(path_wp), velocity, TOPPRA_ACCELERATION_SHARE * a_max, gridpoints
+        path_through(path_wp),
+        velocity,
+        TOPPRA_ACCELERATION_SHARE * a_max,
+        gridpoints,
+        None if times is None else _path_speed_cap(path_wp, times),
     )
     knots = _knots(traj, path_wp, bounds, knot_spacing_s)
     make_reachable(knots, a_max, j_max)

@@ -46,8 +46,9 @@ def _douglas_peucker(q: np.ndarray, tolerance: float) -> np.ndarray:
 
 def smooth_and_reduce(
     q_dense: np.ndarray, dt: float, cutoff_hz: float = 2.0, tolerance_rad: float = 2e-3
-) -> np.ndarray:
-    """Waypoints (N, 7) rad from a dense path q_dense (T, 7) rad sampled every dt s.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoints (N, 7) rad from a dense path q_dense (T, 7) rad sampled every dt s, and the
+    times (N,) s the dense path passed them (from its first row).
 
     Zero-phase Butterworth low-pass at cutoff_hz (scipy filtfilt; the end rows are kept
     exactly), then Douglas-Peucker reduction: every filtered sample lies within tolerance_rad
@@ -55,4 +56,5 @@ def smooth_and_reduce(
     """
     q_dense = np.asarray(q_dense, dtype=float)
     smooth = _low_pass(q_dense, dt, cutoff_hz)
-    return smooth[_douglas_peucker(smooth, tolerance_rad)]
+    kept = _douglas_peucker(smooth, tolerance_rad)
+    return smooth[kept], kept * dt

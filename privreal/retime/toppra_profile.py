@@ -11,6 +11,9 @@ from privreal.errors import RetimeFailed
 
 toppra.setup_logging("WARNING")
 
+# Added to a speed cap's joint bounds: a joint with dq/ds = 0 keeps a bound toppra can meet.
+CAP_FLOOR_RAD_S = 1e-6
+
 VelocityBounds = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
@@ -29,18 +32,28 @@ def time_optimal(
     velocity_bounds: VelocityBounds | np.ndarray,
     acc_max: np.ndarray,
     gridpoints: int,
+    path_speed_cap: Callable[[float], float] | None = None,
 ):
     """Time-optimal rest-to-rest toppra trajectory along `path`.
 
     velocity_bounds: either a (7,) symmetric limit (rad/s) or a function q (7,) -> (lower,
     upper) rad/s for position-dependent limits (FR3). acc_max: (7,) rad/s^2. gridpoints: number
-    of toppra stages. Uses ParametrizeConstAccel so the acceleration between gridpoints is the
-    one toppra planned. Returns a toppra trajectory callable as traj(t, order).
+    of toppra stages. path_speed_cap: s -> the largest path speed ds/dt (rad/s of joint
+    distance) allowed at s, as the joint bounds |dq/ds| * cap (None: no cap). Uses
+    ParametrizeConstAccel so the acceleration between gridpoints is the one toppra planned.
+    Returns a toppra trajectory callable as traj(t, order).
     """
     if callable(velocity_bounds):
+        robot = velocity_bounds
+    else:
+        robot = lambda q: (-velocity_bounds, velocity_bounds)  # noqa: E731
+    if callable(velocity_bounds) or path_speed_cap is not None:
 
         def vlim(s: float) -> np.ndarray:
-            lo, hi = velocity_bounds(path(s))
+            lo, hi = robot(path(s))
+            if path_speed_cap is not None:
+                cap = np.abs(path(s, 1)) * path_speed_cap(s) + CAP_FLOOR_RAD_S
+                lo, hi = np.maximum(lo, -cap), np.minimum(hi, cap)
             return np.c_[lo, hi]
 
         vel = toppra.constraint.JointVelocityConstraintVarying(vlim)

@@ -48,6 +48,16 @@ def sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def provenance(path: Path, ckpt: dict) -> dict:
+    """What an artifact made from checkpoint `path` (loaded as `ckpt`) records of it."""
+    return {
+        "checkpoint": str(path),
+        "checkpoint_sha256": sha256(path),
+        "checkpoint_iteration": ckpt["infos"]["iteration"],
+        "training_seed": ckpt["infos"]["seed"],
+    }
+
+
 def load(path: Path, task: str | None = None) -> dict:
     """Read and validate a privreal checkpoint; BadInput (one line) for anything else."""
     path = Path(path)
