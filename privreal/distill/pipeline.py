@@ -40,6 +40,10 @@ class DistillConfig:
     # policy's path (0.023-0.026 rad) and no distilled push-grasp replayed to a success; 4 Hz
     # keeps it within about 1 cm (docs/RESULTS.md, section 27).
     smoothing_cutoff_hz: float = 4.0
+    # Retime no faster along the path than the policy moved (toppra's path-speed cap from the
+    # recorded times): pushed faster, a box slides elsewhere. False: as fast as the limits
+    # allow (11 distilled push-grasp trajectories replayed 0.07 on average, against 0.30).
+    keep_pace: bool = True
     reduction_tolerance_rad: float = 2e-3
     grasp_force_n: float = 20.0
     replay_perturbations: int = 8
@@ -144,10 +148,11 @@ def _trajectory(
         if isinstance(piece, PathPiece):
             if len(piece.q) <= 2:  # a move to the rollout's first pose: as fast as allowed
                 waypoints, times = piece.q, None
-            else:  # the policy's own motion: never faster than it moved
+            else:
                 waypoints, times = smooth_and_reduce(
                     piece.q, piece.dt_s, dcfg.smoothing_cutoff_hz, dcfg.reduction_tolerance_rad
                 )
+                times = times if dcfg.keep_pace else None
             # Start exactly where the previous segment ended (ruckig lands within ~1e-8 rad).
             waypoints = np.vstack([current, waypoints[1:]])
             seg = retime(waypoints, retime_limits, dcfg.safety, waypoint_times_s=times).segment
