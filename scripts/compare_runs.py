@@ -1,6 +1,7 @@
 """Runs side by side at equal env-step budgets, as one Markdown table (the comparison).
 
 Usage: python scripts/compare_runs.py LABEL=runs/x/metrics.csv [LABEL=...] [--every 3.0]
+           (a run may be a lineage through branches: LABEL=a.csv@0-3649+b.csv@3650-4556)
            [--from-m 0.0]  (windows from 0.0 million env steps on: branches from one point)
 
 Rows are windows of `--every` million env steps from `--from-m`, up to the longest run. Per run and
@@ -12,15 +13,9 @@ window, or no eval row.
 """
 
 import argparse
-import csv
 import math
 
-from summarize_training import number  # scripts/ is on the path of a script run from it
-
-
-def read(path: str) -> list[dict[str, float]]:
-    with open(path) as f:
-        return [{k: number(v) for k, v in row.items()} for row in csv.DictReader(f)]  # empty: NaN
+from summarize_training import read_run  # scripts/ is on the path of a script run from it
 
 
 def mean(values: list[float]) -> float:
@@ -76,7 +71,7 @@ def main() -> None:
     runs = {}
     for spec in args.runs:
         label, path = spec.split("=", 1)
-        runs[label] = read(path)
+        runs[label] = read_run(path)
     print(table(runs, args.every, args.from_m))
 
 

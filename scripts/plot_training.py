@@ -1,6 +1,7 @@
 """Learning curves from metrics.csv files, stage switches marked; writes one PNG.
 
 Usage: python scripts/plot_training.py OUT.png LABEL=runs/x/metrics.csv [LABEL=...]
+           (a run may be a lineage through branches: LABEL=a.csv@0-3649+b.csv@3650-4556)
            [--from-m 16.5]  (only env steps from 16.5 million on: a closer look at a stage)
            [--mark 39.0=hand box]  (a dashed black line at 39.0 million: a change to the run)
 Panels against env steps: no-privilege eval success, training success (ordinary starts,
@@ -12,19 +13,18 @@ Noisy per-iteration series are smoothed over 20 iterations.
 """
 
 import argparse
-import csv
+import math
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from summarize_training import number  # noqa: E402  (scripts/ is on a script's path)
+from summarize_training import read_run  # noqa: E402  (scripts/ is on a script's path)
 
 
-def read(path: str) -> dict[str, list[float]]:
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    return {k: [number(r[k]) for r in rows] for k in rows[0]} if rows else {}  # empty: NaN
+def read(spec: str) -> dict[str, list[float]]:
+    rows = read_run(spec)
+    return {k: [r.get(k, math.nan) for r in rows] for k in rows[0]} if rows else {}
 
 
 def main(out: str, runs: list[str], from_m: float, marks: list[str]) -> None:

@@ -41,6 +41,24 @@ def number(text: str | None) -> float:
         return math.nan
 
 
+def read_run(spec: str) -> list[dict[str, float]]:
+    """Rows of one run, as numbers (empty: NaN). `spec` is a metrics.csv, or a run's lineage
+    through its branches: files with inclusive iteration ranges joined by "+", e.g.
+    "a.csv@0-3649+b.csv@3650-4556" (the rows of a.csv from 0 to 3649, then b.csv's)."""
+    rows = []
+    for part in spec.split("+"):
+        path, _, span = part.partition("@")
+        lo, _, hi = span.partition("-")
+        with open(path) as f:
+            part_rows = [{k: number(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        rows += [
+            r
+            for r in part_rows
+            if (not lo or r["iteration"] >= int(lo)) and (not hi or r["iteration"] <= int(hi))
+        ]
+    return rows
+
+
 def bins(rows: list[dict], size: int) -> list[list[dict]]:
     """Rows split every `size` rows and where (stage, delta_r, alpha) changes."""
     out, last = [], None
