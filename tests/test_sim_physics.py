@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import mujoco
 import numpy as np
 import pytest
 import torch
@@ -1248,3 +1249,42 @@ def test_the_arm_servos_do_not_chatter_with_the_real_reflected_inertias(monkeypa
     menagerie = {**sim_params(), "armature": [0.1] * 7}
     monkeypatch.setattr(scene, "sim_params", lambda: menagerie)
     assert _chattering_step_share(1) > 0.1
+
+
+@pytest.mark.parametrize(
+    ("delta_r", "arm_object_collision", "touches"),
+    [(0.0, True, True), (0.3, True, False), (0.0, False, False)],
+)
+def test_the_arms_links_collide_with_the_box_at_the_real_table_only(
+    delta_r, arm_object_collision, touches
+):
+    """The box put where the elbow (panda_link4) is: at the real table the link and the box
+    touch, the box is pushed out and the reflex's load sees it (the hand touches nothing); in
+    stage 1 (Delta_R 0.3) the arm passes through it as through the table, and so it did
+    everywhere before `arm_object_collision`."""
+    env = make_env(stage=1 if delta_r else 3, delta_r=delta_r)
+    if not arm_object_collision:
+        cfg = env.cfg.replace(scene=dataclasses.replace(env.cfg.scene, arm_object_collision=False))
+        env = BoxEnv(cfg, 1, seed=0, nthread=1)
+        env.set_privileges(3, 0.0, cfg.privileges.alpha_min, 0)
+        env.reset(np.array([0]))
+    data = mujoco.MjData(env.model)
+    data.qpos[:] = env._qpos[0]
+    mujoco.mj_kinematics(env.model, data)
+    q = env._qpos[0].copy()
+    q[env._obj_qadr : env._obj_qadr + 3] = data.body("panda_link4").xpos
+    env._qpos[0] = q
+    env.batch.forward(stage=1)
+    start = env.object_pos()[0].copy()
+    hold = env.arm_q().copy()
+    loads = []
+    for _ in range(4):
+        env.physics_step(hold, np.full(1, 0.04))
+        loads.append(float(env.contact_load()[0]))
+    hand_contacts, _ = env.hand_object_contact()
+    assert hand_contacts[0] == 0
+    if touches:
+        assert max(loads) > 1.0, loads  # 9 N at the first step here
+        assert np.linalg.norm(env.object_pos()[0, :2] - start[:2]) > 1e-3
+    else:
+        assert max(loads) == 0.0, loads

@@ -5,9 +5,11 @@ top is at z = 0 (`TABLE_TOP_Z`) in front of the robot. Collision filtering (cont
 conaffinity bits) implements constraint relaxation without recompiling:
 
     hand   <-> object          always (the hand and its fingers)
-    arm    <-> object          never (links 0-7: the box is handled with the hand; with the
-                               relaxed table the forearm came up through the table and
-                               carried the box, a lift no real robot can copy)
+    arm    <-> object          at the real table (links 0-7; `SceneConfig.arm_object_collision`,
+                               per env at Delta_R = 0): with the relaxed table the forearm
+                               came up through the table and carried the box, a lift no real
+                               robot can copy, so in stage 1 the arm passes through the box
+                               as through the table
     robot  <-> virtual table   always (a mocap box whose top sits Delta_R below the table
                                top; Delta_R = 0 makes it the real table for the robot)
     robot  <-> walls           always (pivot-grasp only; walls stand above the table top)
@@ -60,10 +62,22 @@ class SceneConfig:
     friction: float = 1.0
     walls: bool = False  # pivot-grasp: walls along the table edges block pushing off
     wall_height_m: float = 0.06
+    # The arm's links collide with the box at the real table (Delta_R = 0). Until session 30
+    # they never did, and the shipped push-grasp policy's wrist passed through the box in 39
+    # of its 82 successes of 96 rollouts, up to 4.9 cm deep (docs/RESULTS.md, section 27);
+    # False reproduces the checkpoints trained so.
+    arm_object_collision: bool = True
     finger_kp: float = 1000.0  # N/m on the finger actuator (40 N at full error)
     # Start configuration, rad: the TCP 15 cm above the table at (0.5, 0), pointing down.
     # Closer to the box than Menagerie's home (TCP at 0.52 m), where the reaching term is flat.
     initial_arm_q: tuple[float, ...] = (0.0, 0.1513, 0.0, -2.398, 0.0, 2.5494, -0.7854)
+
+
+def object_conaffinity(cfg: SceneConfig, real_table: bool) -> int:
+    """The box's collision bits: the hand and the table always; the arm's links at the real
+    table (`real_table`: Delta_R = 0) if `cfg.arm_object_collision`."""
+    arm = _ARM if cfg.arm_object_collision and real_table else 0
+    return _HAND | _TABLE | arm
 
 
 def _urdf_with_compiler() -> str:
@@ -218,7 +232,7 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         friction=[cfg.friction, 0.02, 0.002],
         condim=4,
         contype=_OBJECT,
-        conaffinity=_HAND | _TABLE,
+        conaffinity=object_conaffinity(cfg, real_table=True),
         rgba=[0.8, 0.3, 0.2, 1],
     )
     obj.add_site(name="object", size=[0.005, 0.005, 0.005])
@@ -240,6 +254,15 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         type=mujoco.mjtSensor.mjSENS_CONTACT,
         objtype=mujoco.mjtObj.mjOBJ_XBODY,
         objname="panda_hand",  # subtree: the hand and both fingers
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname="object",
+        intprm=[3, 3, 1],  # data: found + force; reduce: net force
+    )
+    spec.add_sensor(
+        name="robot_object",
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_XBODY,
+        objname="panda_link0",  # subtree of the base: the whole robot
         reftype=mujoco.mjtObj.mjOBJ_GEOM,
         refname="object",
         intprm=[3, 3, 1],  # data: found + force; reduce: net force
@@ -275,8 +298,9 @@ def build_model(
     hand_object_cutoff_m: float | None = None,
 ) -> mujoco.MjModel:
     """The compiled scene. arm_object_distance adds one signed-distance sensor per arm link
-    to the box (m, negative inside, at most ARM_DISTANCE_CUTOFF_M): the arm does not collide
-    with the box in simulation, so a recording must see whether it passed through it.
+    to the box (m, negative inside, at most ARM_DISTANCE_CUTOFF_M): in stage 1 (and without
+    `arm_object_collision`) the arm passes through the box, so a recording must see whether
+    it did.
     hand_object_cutoff_m adds one per HAND_BODIES body, reading at most that (m): the gate
     that measures from the hand's surface (PrivilegeConfig.gate_from_hand)."""
     spec = build_spec(cfg)

@@ -21,7 +21,14 @@ from privreal.privileges import (
     nearest_box_point,
     virtual_force,
 )
-from privreal.sim.scene import ARM_BODIES, ARM_JOINTS, HAND_BODIES, TABLE_TOP_Z, build_model
+from privreal.sim.scene import (
+    ARM_BODIES,
+    ARM_JOINTS,
+    HAND_BODIES,
+    TABLE_TOP_Z,
+    build_model,
+    object_conaffinity,
+)
 from privreal.tasks import rewards
 from privreal.tasks.config import FORCE_ACTIONS, PrivilegeConfig, TaskConfig
 
@@ -172,6 +179,7 @@ class BoxEnv:
         self._body_inertia = self.batch.expand("body_inertia")
         self._gainprm = self.batch.expand("actuator_gainprm")
         self._biasprm = self.batch.expand("actuator_biasprm")
+        self._geom_conaffinity = self.batch.expand("geom_conaffinity")
         self._nominal = {
             "friction": m.geom_friction[self._obj_geom].copy(),
             "size": m.geom_size[self._obj_geom].copy(),
@@ -301,6 +309,9 @@ class BoxEnv:
         )
         self._randomize(ids)
         self._mocap[ids, 0] = self._vt_offset - np.array([0.0, 0.0, 1.0]) * delta_r
+        self._geom_conaffinity[ids, self._obj_geom] = object_conaffinity(
+            self.cfg.scene, real_table=delta_r == 0
+        )
         g = self.cfg.goal
         self.goal[ids] = self.rng.uniform(
             [g.x_m[0], g.y_m[0], g.z_m[0]], [g.x_m[1], g.y_m[1], g.z_m[1]], size=(len(ids), 3)
@@ -590,10 +601,11 @@ class BoxEnv:
         return self._sensor[:, adr + 1 : adr + 4]
 
     def contact_load(self) -> np.ndarray:
-        """(N,) N: the largest world-axis component of the hand-object and robot-table
-        contact forces (what the reflex watches)."""
-        hand = np.abs(self.hand_object_contact()[1]).max(axis=1)
-        return np.maximum(hand, np.abs(self.robot_table_contact()).max(axis=1))
+        """(N,) N: the largest world-axis component of the robot-object (hand, fingers and
+        arm) and robot-table contact forces (what the reflex watches)."""
+        adr = self._sensor_adr["robot_object"]
+        robot = np.abs(self._sensor[:, adr + 1 : adr + 4]).max(axis=1)
+        return np.maximum(robot, np.abs(self.robot_table_contact()).max(axis=1))
 
     def reflex_threshold(self) -> np.ndarray:
         """(N,) N: the contact load above which the reflex stops each env's robot, from the
