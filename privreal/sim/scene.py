@@ -249,33 +249,9 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
             intprm=[1, 0, 1],  # data: found (count); no reduction; one slot
         )
         _add_object_distance(spec, mujoco.mjtObj.mjOBJ_GEOM, pad, cutoff_m=0.01)
-    spec.add_sensor(
-        name="hand_object",
-        type=mujoco.mjtSensor.mjSENS_CONTACT,
-        objtype=mujoco.mjtObj.mjOBJ_XBODY,
-        objname="panda_hand",  # subtree: the hand and both fingers
-        reftype=mujoco.mjtObj.mjOBJ_GEOM,
-        refname="object",
-        intprm=[3, 3, 1],  # data: found + force; reduce: net force
-    )
-    spec.add_sensor(
-        name="robot_object",
-        type=mujoco.mjtSensor.mjSENS_CONTACT,
-        objtype=mujoco.mjtObj.mjOBJ_XBODY,
-        objname="panda_link0",  # subtree of the base: the whole robot
-        reftype=mujoco.mjtObj.mjOBJ_GEOM,
-        refname="object",
-        intprm=[3, 3, 1],  # data: found + force; reduce: net force
-    )
-    spec.add_sensor(
-        name="robot_table",
-        type=mujoco.mjtSensor.mjSENS_CONTACT,
-        objtype=mujoco.mjtObj.mjOBJ_XBODY,
-        objname="panda_link0",  # subtree of the base: the whole robot
-        reftype=mujoco.mjtObj.mjOBJ_GEOM,
-        refname="virtual_table",
-        intprm=[3, 3, 1],  # data: found + force; reduce: net force
-    )
+    _add_net_contact(spec, "hand_object", "panda_hand", "object")  # the hand, both fingers
+    _add_net_contact(spec, "robot_object", "panda_link0", "object")  # the whole robot
+    _add_net_contact(spec, "robot_table", "panda_link0", "virtual_table")
 
     # Harder contacts: at MuJoCo's default impedance (0.9-0.95) a policy pressed the finger
     # pads 1.2-1.7 cm into the box's sides, wedging it; here 5-9 mm (success also bounds the
@@ -311,6 +287,20 @@ def build_model(
         for body in HAND_BODIES:
             _add_object_distance(spec, mujoco.mjtObj.mjOBJ_BODY, body, hand_object_cutoff_m)
     return spec.compile()
+
+
+def _add_net_contact(spec: mujoco.MjSpec, name: str, body: str, geom: str) -> None:
+    """Sensor `name`: the contacts of body `body`'s subtree with geom `geom`, as their count
+    and net force (N, world frame)."""
+    spec.add_sensor(
+        name=name,
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_XBODY,
+        objname=body,
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname=geom,
+        intprm=[3, 3, 1],  # data: found + force; reduce: net force
+    )
 
 
 def _add_object_distance(spec: mujoco.MjSpec, objtype, name: str, cutoff_m: float) -> None:
