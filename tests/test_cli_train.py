@@ -82,8 +82,8 @@ def test_play_json(trained):
 
 
 def test_the_shipped_push_grasp_policy_succeeds_without_privileges():
-    """policies/push_grasp.pt (0.92 over 100 episodes, docs/RESULTS.md section 27) loads and
-    lifts the box without privileges: 5 of these 8 here; an untrained policy lifts none. The
+    """policies/push_grasp.pt (0.94 over 100 episodes, docs/RESULTS.md section 27) loads and
+    lifts the box without privileges: all 8 of these here; an untrained policy lifts none. The
     bound leaves room for another CPU's rounding to change an episode or two."""
     shipped = Path(__file__).resolve().parents[1] / "policies" / "push_grasp.pt"
     result = run("play", str(shipped), "--episodes", "8", "--seed", "123", "--json")
