@@ -46,7 +46,7 @@ def test_a_plain_gaussian_actor_loads_into_a_bounded_one_and_acts_the_same():
     """Branching a checkpoint onto the bounds loss keeps its weights and its policy."""
     obs = TensorDict({"policy": torch.randn(4, 5)}, batch_size=[4])
     actors = []
-    for ppo in (PPOConfig(), PPOConfig(action_bound_loss=0.1)):
+    for ppo in (PPOConfig(action_bound_loss=0.0), PPOConfig(action_bound_loss=0.1)):
         cfg = ppo.runner_cfg()["actor"]
         kwargs = {k: v for k, v in cfg.items() if k != "class_name"}
         actors.append(MLPModel(obs, {"actor": ["policy"]}, "actor", 9, **kwargs))
@@ -68,7 +68,7 @@ def test_a_beta_head_keeps_samples_and_means_inside_the_clip_and_its_gradient_al
     2 x 51/52 - 1 = 50/52; every sample lies within [-1, 1], and the log-probability of an
     action well inside still has a finite, nonzero gradient at those raw outputs."""
     obs = TensorDict({"policy": torch.randn(64, 5)}, batch_size=[64])
-    cfg = PPOConfig(action_distribution="beta").runner_cfg()["actor"]
+    cfg = PPOConfig(action_distribution="beta", action_bound_loss=0.0).runner_cfg()["actor"]
     actor = MLPModel(
         obs,
         {"actor": ["policy"]},

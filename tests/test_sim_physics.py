@@ -26,10 +26,14 @@ def make_env(
     reflex: bool = True,
     box_mass_kg: float = SceneConfig.box_mass_kg,
     box_friction: float = SceneConfig.friction,
+    gate_over_top_m: float | None = None,
     **privileges,
 ) -> BoxEnv:
     """One push-grasp env with the hand pointing down (the scene's default start), so the
-    fingers' lower edge is 2 cm below the TCP. reflex False: no reflex (to press on)."""
+    fingers' lower edge is 2 cm below the TCP. reflex False: no reflex (to press on). The
+    gate measures from the box's centre unless `gate_over_top_m` is given (the tests'
+    distances are computed for it; the task's default is 0.12)."""
+    privileges["gate_over_top_m"] = gate_over_top_m
     cfg = task_config("push-grasp", randomization="none")
     cfg = cfg.replace(
         scene=dataclasses.replace(
@@ -41,8 +45,7 @@ def make_env(
     )
     if not reflex:
         cfg = cfg.replace(control=dataclasses.replace(cfg.control, reflex_force_n=None))
-    if privileges:
-        cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, **privileges))
+    cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, **privileges))
     env = BoxEnv(cfg, 1, seed=0, nthread=1)
     env.set_privileges(stage, delta_r, alpha, 0)
     env.reset(np.array([0]))
@@ -335,7 +338,9 @@ def test_box_stood_on_end_is_not_lifted(task):
 
 
 def test_walls_block_the_box_in_pivot_grasp():
-    env = BoxEnv(task_config("pivot-grasp", randomization="none"), 1, seed=0, nthread=1)
+    cfg = task_config("pivot-grasp", randomization="none")
+    centre_gate = dataclasses.replace(cfg.privileges, gate_over_top_m=None)  # open 40 steps
+    env = BoxEnv(cfg.replace(privileges=centre_gate), 1, seed=0, nthread=1)
     env.set_privileges(2, 0.0, 0.85, 0)
     env.reset(np.array([0]))
     moved = _push(env, (0.0, 0.7), steps=40)  # towards the +y edge at 0.25 m
@@ -910,7 +915,10 @@ def test_in_stage_2_pregrasp_starts_but_setback_get_no_virtual_force():
     moved, setback = {}, None
     for pregrasp in (1.0, 0.0):
         pc = dataclasses.replace(  # no demo starts without randomization (_helped_env)
-            cfg.privileges, pregrasp_start_fraction=pregrasp, pregrasp_demo_episodes=0
+            cfg.privileges,
+            pregrasp_start_fraction=pregrasp,
+            pregrasp_demo_episodes=0,
+            gate_over_top_m=None,  # the centre's gate, open at every start place here
         )
         env = BoxEnv(cfg.replace(privileges=pc), n, seed=4, nthread=1, help_starts=True)
         env.set_privileges(2, 0.0, 0.85, 0)
@@ -1194,7 +1202,13 @@ def test_the_velocity_gate_keeps_the_virtual_force_from_throwing_the_box_off_the
     for direction in (1.0, -1.0):
         cfg = task_config("push-grasp", randomization="none")
         cfg = cfg.replace(scene=dataclasses.replace(cfg.scene, table_half_xy=WIDE_TABLE_HALF_XY))
-        cfg = cfg.replace(privileges=dataclasses.replace(cfg.privileges, delta_v_mps=delta_v_mps))
+        cfg = cfg.replace(
+            privileges=dataclasses.replace(
+                cfg.privileges,
+                delta_v_mps=delta_v_mps,
+                gate_over_top_m=None,  # the centre's
+            )
+        )
         env = BoxEnv(cfg, 1, seed=0, nthread=1)
         env.set_privileges(2, 0.0, 0.85, 0)
         env.reset(np.array([0]))

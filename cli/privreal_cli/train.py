@@ -46,7 +46,10 @@ def train_command(
         raise BadInput(
             "--action-distribution applies to a new run; a resume keeps its checkpoint's head"
         )
-    ppo = PPOConfig(action_distribution=action_distribution or "gaussian")
+    if action_distribution == "beta":  # bounded by construction: no bounds loss
+        ppo = PPOConfig(action_distribution="beta", action_bound_loss=0.0)
+    else:
+        ppo = PPOConfig(action_distribution=action_distribution or "gaussian")
 
     task_config(task)  # validates the task name before anything is built
     from privreal.curriculum import Curriculum

@@ -142,8 +142,9 @@ class PrivilegeConfig:
     # h x alpha above the box's top. The centre's gate admits a hand hovering over the box
     # (the stage-2 policy's, 3-4 cm over its top, was there in 0.92 of its gate-open steps)
     # as long as it admits a hand pushing beside it; h x alpha brings the hover down, beside
-    # the box, as alpha falls (0: only below the top). docs/RESULTS.md, section 12.
-    gate_over_top_m: float | None = None
+    # the box, as alpha falls (0: only below the top). docs/RESULTS.md, section 12. 0.12 is
+    # the shipped policy's (sessions 27-30).
+    gate_over_top_m: float | None = 0.12
     # None: gate and force follow alpha down to alpha_min, then stage 3. A value a (between
     # alpha_min and alpha_start, with force_scales_with_alpha off): below alpha a the gate's
     # thresholds stay where they are at a, and the force fades as force_max_n x alpha / a,

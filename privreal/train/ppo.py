@@ -27,8 +27,9 @@ class PPOConfig:
     # rl_games' bounds loss on the mean TCP moves (the first six actions), beyond the env's
     # clip at 1 (privreal.train.bounded): 0 leaves rsl-rl's plain Gaussian. Not the gripper,
     # whose action is its sign: at its std of 1.12 a mean at 1 would flip it on a fifth of
-    # the samples.
-    action_bound_loss: float = 0.0
+    # the samples. 0.1 is the shipped policy's (docs/RESULTS.md, section 23); a beta head
+    # needs none.
+    action_bound_loss: float = 0.1
     # "gaussian" (rsl-rl's, state-independent std from init_std) or "beta": rsl-rl's Beta
     # head, its samples within the env's clip [-1, 1] by construction, so no mean lies beyond
     # the clip (docs/RESULTS.md, sections 19-20); init_std and the bounds loss do not apply.
