@@ -42,7 +42,8 @@ class DistillConfig:
     smoothing_cutoff_hz: float = 4.0
     # Retime no faster along the path than the policy moved (toppra's path-speed cap from the
     # recorded times): pushed faster, a box slides elsewhere. False: as fast as the limits
-    # allow (11 distilled push-grasp trajectories replayed 0.07 on average, against 0.30).
+    # allow (session 29's push-grasp policy: its trajectories replayed to a success 0.08 of
+    # the time on average, against 0.28; docs/RESULTS.md, section 27).
     keep_pace: bool = True
     reduction_tolerance_rad: float = 2e-3
     grasp_force_n: float = 20.0

@@ -63,7 +63,7 @@ class SceneConfig:
     walls: bool = False  # pivot-grasp: walls along the table edges block pushing off
     wall_height_m: float = 0.06
     # The arm's links collide with the box at the real table (Delta_R = 0). Until session 30
-    # they never did, and the shipped push-grasp policy's wrist passed through the box in 39
+    # they never did, and session 29's push-grasp policy's wrist passed through the box in 39
     # of its 82 successes of 96 rollouts, up to 4.9 cm deep (docs/RESULTS.md, section 27);
     # False reproduces the checkpoints trained so.
     arm_object_collision: bool = True
