@@ -64,31 +64,13 @@ def branch(
         for name in ("table_half_xy", "walls"):
             value = getattr(target, name)
             infos["task_config"]["scene"][name] = list(value) if isinstance(value, tuple) else value
-        cfg = checkpoint.task_config_of(ckpt)
-        fresh = Curriculum(infos["curriculum"]["mode"], cfg.privileges)
-        state = infos["curriculum"]["state"]
-        first = fresh.state
-        state.update(
-            stage=first.stage,
-            delta_r=first.delta_r,
-            alpha=first.alpha,
-            version=state["version"] + 1,
-        )
-        state["history"].append(
-            {
-                "iteration": infos["iteration"],
-                "stage": first.stage,
-                "delta_r": first.delta_r,
-                "alpha": first.alpha,
-                "demo_steps": state["demo_steps"],
-                "success_rate": None,
-                "task": task,
-            }
-        )
-        infos["curriculum"]["window"] = []
-        infos["curriculum"]["demo_window"] = []
+        first = Curriculum(
+            infos["curriculum"]["mode"], checkpoint.task_config_of(ckpt).privileges
+        ).state
         changed["task"] = task
-        changed["curriculum"] = {k: v for k, v in state.items() if k != "history"}
+        changed["curriculum"] = _move_curriculum(
+            infos, first.stage, first.delta_r, first.alpha, task=task
+        )
     if neutral_force:
         changed["neutral_force"] = checkpoint.zero_force_outputs(ckpt["actor_state_dict"])
     std_param = ckpt["actor_state_dict"].get("distribution.std_param")
@@ -109,20 +91,7 @@ def branch(
         if alpha is not None and not pc["alpha_min"] <= alpha <= pc["alpha_start"]:
             raise SystemExit(f"--alpha {alpha}: outside [{pc['alpha_min']}, {pc['alpha_start']}]")
         stage, alpha = (3, pc["alpha_min"]) if stage_3 else (2, alpha)
-        state.update(stage=stage, delta_r=0.0, alpha=alpha, version=state["version"] + 1)
-        state["history"].append(
-            {
-                "iteration": infos["iteration"],
-                "stage": stage,
-                "delta_r": 0.0,
-                "alpha": alpha,
-                "demo_steps": state["demo_steps"],
-                "success_rate": None,
-            }
-        )
-        infos["curriculum"]["window"] = []
-        infos["curriculum"]["demo_window"] = []
-        changed["curriculum"] = {k: v for k, v in state.items() if k != "history"}
+        changed["curriculum"] = _move_curriculum(infos, stage, 0.0, alpha)
     for name, value in (ppo or {}).items():
         if name not in PPOConfig.__dataclass_fields__:
             raise SystemExit(f"--ppo {name}: not a PPOConfig field")
@@ -151,6 +120,28 @@ def branch(
     Curriculum.from_state_dict(infos["curriculum"], cfg.privileges)
     checkpoint.save(dst, ckpt)
     return changed
+
+
+def _move_curriculum(infos: dict, stage: int, delta_r: float, alpha: float, **note) -> dict:
+    """Move the checkpoint's curriculum to (stage, delta_r, alpha) as a promotion would: its
+    version up by one, a history entry with no success rate (and `note`), the windows
+    cleared. Returns the new state without its history."""
+    state = infos["curriculum"]["state"]
+    state.update(stage=stage, delta_r=delta_r, alpha=alpha, version=state["version"] + 1)
+    state["history"].append(
+        {
+            "iteration": infos["iteration"],
+            "stage": stage,
+            "delta_r": delta_r,
+            "alpha": alpha,
+            "demo_steps": state["demo_steps"],
+            "success_rate": None,
+            **note,
+        }
+    )
+    infos["curriculum"]["window"] = []
+    infos["curriculum"]["demo_window"] = []
+    return {k: v for k, v in state.items() if k != "history"}
 
 
 def _name_value(text: str) -> tuple[str, object]:

@@ -45,7 +45,7 @@ def _douglas_peucker(q: np.ndarray, tolerance: float) -> np.ndarray:
 
 
 def smooth_and_reduce(
-    q_dense: np.ndarray, dt: float, cutoff_hz: float = 2.0, tolerance_rad: float = 2e-3
+    q_dense: np.ndarray, dt: float, cutoff_hz: float = 4.0, tolerance_rad: float = 2e-3
 ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints (N, 7) rad from a dense path q_dense (T, 7) rad sampled every dt s, and the
     times (N,) s the dense path passed them (from its first row).
