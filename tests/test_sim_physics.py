@@ -355,6 +355,36 @@ def test_walls_block_the_box_in_pivot_grasp():
     assert moved[1] > 0.1
 
 
+@pytest.mark.parametrize(("stage", "delta_r"), [(1, 0.3), (3, 0.0)])
+def test_the_reflex_stops_a_hand_pressing_on_a_wall_at_every_stage(stage, delta_r):
+    """Pivot-grasp's walls are real in every stage (the table is relaxed, they are not). The
+    hand pointing down, fingers closed, goes 15 cm over the +y wall (its top 6 cm up at
+    y 0.26 m), then is commanded 6 cm below its top: the fingers land on it and press, and
+    the reflex ends the episode with the TCP still above the wall's top."""
+    cfg = task_config("pivot-grasp", randomization="none")
+    cfg = cfg.replace(
+        scene=dataclasses.replace(cfg.scene, initial_arm_q=SceneConfig().initial_arm_q)
+    )
+    env = BoxEnv(cfg, 1, seed=0, nthread=1)
+    env.set_privileges(stage, delta_r, 0.85, 0)
+    env.reset(np.array([0]))
+    rot = env._site_xmat[0, env._tcp_site].reshape(3, 3).copy()
+    obs, _ = env.observe()
+    wall_top = np.array([[0.5, 0.26, 0.06]])
+    for target, steps in ((wall_top + [0, 0, 0.15], 40), (wall_top - [0, 0, 0.06], 40)):
+        for _ in range(steps):
+            action = np.zeros((1, 9))
+            action[:, :6] = toward(obs, target, rot)
+            action[:, 6] = -1.0
+            tcp_z = env.tcp_pos()[0, 2]
+            result = env.step(action)
+            obs = result.obs
+            if result.terminated[0]:
+                break
+        assert result.terminated[0] == (target[0, 2] < 0.06), "only the press on the wall ends it"
+    assert result.reflex[0] and tcp_z > 0.06, tcp_z
+
+
 def _drive(env: BoxEnv, waypoints, step=None) -> bool:
     """Scripted pose-increment control of env 0 through (position, gripper, steps)
     waypoints with the hand turned for a side grasp; True once a success is seen."""

@@ -12,7 +12,8 @@ conaffinity bits) implements constraint relaxation without recompiling:
                                as through the table
     robot  <-> virtual table   always (a mocap box whose top sits Delta_R below the table
                                top; Delta_R = 0 makes it the real table for the robot)
-    robot  <-> walls           always (pivot-grasp only; walls stand above the table top)
+    robot  <-> walls           always (pivot-grasp only; walls stand above the table top;
+                               the reflex and distill's table filter count these contacts)
     object <-> real table      always
     robot  <-> real table      never (the virtual table stands in for it)
 """
@@ -193,14 +194,15 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         conaffinity=0,
         rgba=[0.6, 0.5, 0.4, 1],
     )
-    if cfg.walls:
+    if cfg.walls:  # one static body, so one sensor sees the robot's contacts with all three
         h = cfg.wall_height_m
+        walls = world.add_body(name="walls")
         for name, pos, size in (
             ("wall_front", [tx + hx + 0.01, ty, h / 2], [0.01, hy + 0.02, h / 2]),
             ("wall_left", [tx, ty + hy + 0.01, h / 2], [hx, 0.01, h / 2]),
             ("wall_right", [tx, ty - hy - 0.01, h / 2], [hx, 0.01, h / 2]),
         ):
-            world.add_geom(
+            walls.add_geom(
                 name=name,
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=size,
@@ -252,6 +254,8 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     _add_net_contact(spec, "hand_object", "panda_hand", "object")  # the hand, both fingers
     _add_net_contact(spec, "robot_object", "panda_link0", "object")  # the whole robot
     _add_net_contact(spec, "robot_table", "panda_link0", "virtual_table")
+    if cfg.walls:  # the walls are real at every stage: the reflex and distill's filter see them
+        _add_net_contact(spec, "robot_walls", "panda_link0", "walls", mujoco.mjtObj.mjOBJ_BODY)
 
     # Harder contacts: at MuJoCo's default impedance (0.9-0.95) a policy pressed the finger
     # pads 1.2-1.7 cm into the box's sides, wedging it; here 5-9 mm (success also bounds the
@@ -289,16 +293,18 @@ def build_model(
     return spec.compile()
 
 
-def _add_net_contact(spec: mujoco.MjSpec, name: str, body: str, geom: str) -> None:
-    """Sensor `name`: the contacts of body `body`'s subtree with geom `geom`, as their count
-    and net force (N, world frame)."""
+def _add_net_contact(
+    spec: mujoco.MjSpec, name: str, body: str, ref: str, reftype=mujoco.mjtObj.mjOBJ_GEOM
+) -> None:
+    """Sensor `name`: the contacts of body `body`'s subtree with `ref` (a geom, or with
+    mjOBJ_BODY a body's own geoms), as their count and net force (N, world frame)."""
     spec.add_sensor(
         name=name,
         type=mujoco.mjtSensor.mjSENS_CONTACT,
         objtype=mujoco.mjtObj.mjOBJ_XBODY,
         objname=body,
-        reftype=mujoco.mjtObj.mjOBJ_GEOM,
-        refname=geom,
+        reftype=reftype,
+        refname=ref,
         intprm=[3, 3, 1],  # data: found + force; reduce: net force
     )
 

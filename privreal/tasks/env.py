@@ -89,7 +89,7 @@ class StepResult:
     episode_success: np.ndarray  # (N,) bool, a success seen this episode (up to this step)
     terms: dict[str, np.ndarray]  # weighted reward terms, (N,) each
     gate: np.ndarray  # (N,) bool, virtual force gate open and active
-    robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table
+    robot_table_force: np.ndarray  # (N,) N, contact force robot <-> (virtual) table and walls
     pad_contacts: np.ndarray  # (N, 2) contacts of the left and right pad with the object
     finished_place: np.ndarray  # (N,) int: the episode's START_PLACES index (0: ordinary)
     finished_demo_step: np.ndarray  # (N,) int: a demo start's step in its rollout, else -1
@@ -597,13 +597,16 @@ class BoxEnv:
         return self._sensor[:, adr], self._sensor[:, adr + 1 : adr + 4]
 
     def robot_table_contact(self) -> np.ndarray:
-        """(N, 3) N: the net force of the robot's contacts with the (virtual) table, world."""
+        """(N, 3) N: the net force of the robot's contacts with the (virtual) table and, in
+        pivot-grasp, its walls, world."""
         adr = self._sensor_adr["robot_table"]
-        return self._sensor[:, adr + 1 : adr + 4]
+        force = self._sensor[:, adr + 1 : adr + 4]
+        walls = self._sensor_adr.get("robot_walls")
+        return force if walls is None else force + self._sensor[:, walls + 1 : walls + 4]
 
     def contact_load(self) -> np.ndarray:
         """(N,) N: the largest world-axis component of the robot-object (hand, fingers and
-        arm) and robot-table contact forces (what the reflex watches)."""
+        arm) and robot-table (and walls) contact forces (what the reflex watches)."""
         adr = self._sensor_adr["robot_object"]
         robot = np.abs(self._sensor[:, adr + 1 : adr + 4]).max(axis=1)
         return np.maximum(robot, np.abs(self.robot_table_contact()).max(axis=1))
