@@ -33,15 +33,18 @@ def run_checks(traj: Trajectory, limits: RobotLimits, provenance: dict) -> dict[
 def table_of(provenance: dict) -> Table | None:
     """The table of a library's provenance, robot base frame, m, as distill writes it:
     "table_z_m" (top height) and "table_xy_bounds_m" ([xmin, xmax, ymin, ymax]) -> that
-    footprint; "table_z_m" alone (libraries written before the footprint) -> an infinite
-    plane; neither -> None (no table check). Raises BadInput on malformed values."""
+    footprint, with "table_walls_m" ([[x, y, z, half_x, half_y, half_z], ...]; absent in
+    libraries written before the walls: none); "table_z_m" alone (libraries written before
+    the footprint) -> an infinite plane; neither -> None (no table check). Raises BadInput
+    on malformed values."""
     z, bounds = provenance.get("table_z_m"), provenance.get("table_xy_bounds_m")
     if z is None and bounds is None:
         return None
     try:
         if z is None:
             raise ValueError("table_xy_bounds_m without table_z_m")
-        return Table(z, None if bounds is None else tuple(bounds))
+        walls = tuple(tuple(w) for w in provenance.get("table_walls_m", ()))
+        return Table(z, None if bounds is None else tuple(bounds), walls)
     except (TypeError, ValueError) as exc:
         raise BadInput(
             f"the library's provenance has a malformed table ({exc}); regenerate it with "

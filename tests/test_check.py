@@ -212,6 +212,18 @@ def test_a_finger_through_a_footprint_with_none_of_its_vertices_fails():
     assert above["table"]["ok"], "the pads end 4.96 cm below the TCP's plane: 6 cm is clear"
 
 
+def test_a_hand_in_a_wall_fails_the_table_check():
+    """The table 20 cm below the pads (clear), a 4 cm wall standing through the left
+    finger (x 0.60, the pads down to z -0.05): the table check fails with the wall there,
+    passes with it 30 cm off to the side."""
+    low = (0.2, 0.8, -0.25, 0.25)
+    through = Table(-0.25, low, ((0.6, 0.0, -0.02, 0.02, 0.05, 0.03),))
+    res = check_segment(hold(turned(0.0)), PANDA, table=through)["table"]
+    assert not res["ok"] and res["worst"] > 1.0 and res["at"]["sample"] == 0
+    aside = Table(-0.25, low, ((0.6, 0.3, -0.02, 0.02, 0.05, 0.03),))
+    assert check_segment(hold(turned(0.0)), PANDA, table=aside)["table"]["ok"]
+
+
 def test_arm_nowhere_over_the_footprint_reports_no_height():
     res = check_segment(hold(turned(np.pi / 2)), PANDA, table=TABLE)["table"]
     assert res["ok"] and res["worst"] == 0.0
@@ -222,11 +234,18 @@ def test_table_of_provenance():
     assert table_of({"table_z_m": 0.0, "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25]}) == TABLE
     assert table_of({"table_z_m": 0.0}) == PLANE  # libraries written before the footprint
     assert table_of({}) is None
+    wall = [0.5, 0.26, 0.03, 0.3, 0.01, 0.03]
+    walled = table_of(
+        {"table_z_m": 0.0, "table_xy_bounds_m": list(TABLE.xy_bounds_m), "table_walls_m": [wall]}
+    )
+    assert walled == Table(0.0, TABLE.xy_bounds_m, (tuple(wall),))
     for bad in (
         {"table_z_m": 0.0, "table_xy_bounds_m": [0.8, 0.2, -0.25, 0.25]},
         {"table_z_m": 0.0, "table_xy_bounds_m": [0.2, 0.8]},
         {"table_z_m": "top", "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25]},
         {"table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25]},
+        {"table_z_m": 0.0, "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25], "table_walls_m": [[0.5]]},
+        {"table_z_m": 0.0, "table_xy_bounds_m": [0.2, 0.8, -0.25, 0.25], "table_walls_m": [0.5]},
     ):
         with pytest.raises(BadInput):
             table_of(bad)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from privreal.distill.pipeline import scene_table
 from privreal.errors import BadInput
 from privreal.robot.limits import load_limits, sim_params
 from privreal.sim import scene
@@ -353,6 +354,22 @@ def test_walls_block_the_box_in_pivot_grasp():
     moved = _push(env, (0.0, 0.7), steps=40)  # towards the +y edge at 0.25 m
     assert env.object_pos()[0, 1] < 0.25, "the wall must stop the box at the table edge"
     assert moved[1] > 0.1
+
+
+def test_the_trajectory_checks_judge_the_walls_the_simulation_collides_with():
+    """distill's table for the checks has pivot-grasp's three walls where MuJoCo placed
+    them (world centres and half extents after mj_forward), push-grasp's none."""
+    cfg = task_config("pivot-grasp")
+    model = scene.build_model(cfg.scene)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    body = model.body("walls").id
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body]
+    simulated = sorted(tuple(np.r_[data.geom_xpos[g], model.geom_size[g]]) for g in geoms)
+    table = scene_table(cfg.scene)
+    assert len(simulated) == 3
+    np.testing.assert_allclose(sorted(table.walls_m), simulated, atol=1e-12)
+    assert scene_table(task_config("push-grasp").scene).walls_m == ()
 
 
 @pytest.mark.parametrize(("stage", "delta_r"), [(1, 0.3), (3, 0.0)])

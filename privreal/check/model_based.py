@@ -31,14 +31,24 @@ class Table:
     top_z_m: height of the table top. xy_bounds_m: its footprint (xmin, xmax, ymin, ymax); a
     point is in the table iff it is below the top and inside the footprint (edges included),
     so links may go below the top beyond the table's edges. None: an infinite plane (every
-    point below the top is in the table).
+    point below the top is in the table). walls_m: boxes standing on it (pivot-grasp's
+    walls), each (x, y, z, half_x, half_y, half_z): centre and half extents, axis-aligned;
+    a link in one is in the table.
     """
 
     top_z_m: float
     xy_bounds_m: tuple[float, float, float, float] | None
+    walls_m: tuple[tuple[float, float, float, float, float, float], ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "top_z_m", float(self.top_z_m))
+        walls = tuple(tuple(float(v) for v in w) for w in self.walls_m)
+        if any(len(w) != 6 or min(w[3:]) <= 0.0 for w in walls):
+            raise ValueError(
+                f"table walls_m must be (x, y, z, half_x, half_y, half_z) boxes with positive "
+                f"half extents, got {self.walls_m}"
+            )
+        object.__setattr__(self, "walls_m", walls)
         if self.xy_bounds_m is None:
             return
         bounds = tuple(float(b) for b in self.xy_bounds_m)
@@ -142,36 +152,39 @@ def _lowest_over_table(
     return (float(lowest[k]), k) if np.isfinite(lowest[k]) else (None, None)
 
 
-def _table_box(table: Table) -> tuple[coal.Box, coal.Transform3s]:
-    """The table as a 1 m thick box under its top (100 m wide for an infinite plane)."""
+def _table_boxes(table: Table) -> list[tuple[coal.Box, coal.Transform3s]]:
+    """The table as a 1 m thick box under its top (100 m wide for an infinite plane), then
+    its walls."""
     if table.xy_bounds_m is None:
         size, centre = (100.0, 100.0), (0.0, 0.0)
     else:
         xmin, xmax, ymin, ymax = table.xy_bounds_m
         size, centre = (xmax - xmin, ymax - ymin), ((xmin + xmax) / 2, (ymin + ymax) / 2)
-    box = coal.Box(size[0], size[1], 1.0)
-    return box, coal.Transform3s(np.eye(3), np.array([*centre, table.top_z_m - 0.5]))
+    boxes = [(coal.Box(size[0], size[1], 1.0), np.array([*centre, table.top_z_m - 0.5]))]
+    boxes += [(coal.Box(*(2 * np.array(w[3:]))), np.array(w[:3])) for w in table.walls_m]
+    return [(box, coal.Transform3s(np.eye(3), centre)) for box, centre in boxes]
 
 
 def _table_penetration(
     rot: np.ndarray, pos: np.ndarray, shapes: list, table: Table
 ) -> tuple[float, int | None]:
-    """The deepest penetration (m, 0 if none) of G collision shapes into the table, exact on
-    their meshes (coal), given their placements rot (K, G, 3, 3), pos (K, G, 3) at K rows,
-    and the first row index where one touches it (None if none does)."""
-    box, box_tf = _table_box(table)
+    """The deepest penetration (m, 0 if none) of G collision shapes into the table or its
+    walls, exact on their meshes (coal), given their placements rot (K, G, 3, 3), pos
+    (K, G, 3) at K rows, and the first row index where one touches (None if none does)."""
+    boxes = _table_boxes(table)
     request = coal.CollisionRequest()
     request.enable_contact = True
     deepest, first = 0.0, None
     for k in range(len(rot)):
         for g, shape in enumerate(shapes):
-            res = coal.CollisionResult()
-            if coal.collide(
-                shape, coal.Transform3s(rot[k, g], pos[k, g]), box, box_tf, request, res
-            ):
-                depth = max(-res.getContact(i).penetration_depth for i in range(res.numContacts()))
-                deepest = max(deepest, depth, 0.0)
-                first = k if first is None else first
+            placement = coal.Transform3s(rot[k, g], pos[k, g])
+            for box, box_tf in boxes:
+                res = coal.CollisionResult()
+                if coal.collide(shape, placement, box, box_tf, request, res):
+                    contacts = range(res.numContacts())
+                    depth = max(-res.getContact(i).penetration_depth for i in contacts)
+                    deepest = max(deepest, depth, 0.0)
+                    first = k if first is None else first
     return deepest, first
 
 
@@ -180,12 +193,12 @@ def collision_checks(seg: ArmSegment, table: Table | None, index: int) -> dict[s
 
     self_collision: worst CONTACT_WORST if any SRDF-enabled pair touches at a checked row, else
     0.0 (limit 0: no contact); `pair` names the first colliding pair. table: no link but the
-    base may touch `table` (below its top and inside its footprint), tested exactly on the
-    meshes (coal), so a link straddling the footprint's edge is seen too; worst 0.0 when
-    clear, else 1 + penetration / PENETRATION_SCALE_M (penetration: the deeper of the lowest
-    vertex's depth and coal's); limit: the top's height (m); `min_z_m`: the lowest vertex
-    height over the footprint at the checked rows (None if no vertex is ever over it);
-    `xy_bounds_m`: the footprint (None: infinite plane). table None skips it.
+    base may touch `table` (below its top and inside its footprint, or in one of its walls),
+    tested exactly on the meshes (coal), so a link straddling the footprint's edge is seen
+    too; worst 0.0 when clear, else 1 + penetration / PENETRATION_SCALE_M (penetration: the
+    deeper of the lowest vertex's depth and coal's); limit: the top's height (m); `min_z_m`:
+    the lowest vertex height over the footprint at the checked rows (None if no vertex is
+    ever over it); `xy_bounds_m`: the footprint (None: infinite plane). table None skips it.
     """
     pm = load_panda(0.0)
     data, gdata = pm.data()

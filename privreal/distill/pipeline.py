@@ -19,7 +19,7 @@ from privreal.io.atomic import check_writable_target
 from privreal.io.library import write_library
 from privreal.retime import retime, smooth_and_reduce
 from privreal.robot.limits import RobotLimits, load_limits
-from privreal.sim.scene import TABLE_TOP_Z, SceneConfig
+from privreal.sim.scene import TABLE_TOP_Z, SceneConfig, wall_boxes
 from privreal.tasks.config import TaskConfig
 from privreal.trajectory import ArmSegment, Library, Trajectory
 
@@ -119,6 +119,7 @@ def distill(
         "start_q": start_q.tolist(),
         "table_z_m": table.top_z_m,
         "table_xy_bounds_m": list(table.xy_bounds_m),
+        "table_walls_m": [list(w) for w in table.walls_m],
         **(provenance or {}),
     }
     for traj in tqdm(
@@ -137,9 +138,11 @@ def distill(
 
 
 def scene_table(scene: SceneConfig) -> Table:
-    """The scene's real table (top and footprint, robot base frame), as the checks judge it."""
+    """The scene's real table (top, footprint and walls, robot base frame), as the checks
+    judge it."""
     (cx, cy), (hx, hy) = scene.table_center_xy, scene.table_half_xy
-    return Table(TABLE_TOP_Z, (cx - hx, cx + hx, cy - hy, cy + hy))
+    walls = tuple((*centre, *half) for _, centre, half in wall_boxes(scene))
+    return Table(TABLE_TOP_Z, (cx - hx, cx + hx, cy - hy, cy + hy), walls)
 
 
 def _trajectory(

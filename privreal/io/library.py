@@ -3,7 +3,7 @@
 Layout (every message is CDR, so rosbags' AnyReader and Foxglove read the file as a ROS 2 bag):
 - metadata record "privreal": {"format": "privreal-trajectory-library", "format_version": "1",
   "provenance": JSON (privreal version, checkpoint sha256, seed, randomization, robot, limits,
-  table_z_m, table_xy_bounds_m), "trajectory_ids": JSON list, "crc32"}.
+  table_z_m, table_xy_bounds_m, table_walls_m), "trajectory_ids": JSON list, "crc32"}.
 - one metadata record "privreal/trajectory" per trajectory, in file order: {"id": id,
   "trajectory": JSON} with object_pose, start_q, checks, replay_success_rate, info and the
   ordered steps; a gripper step is stored whole, an arm step as {"type": "arm",

@@ -195,13 +195,8 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         rgba=[0.6, 0.5, 0.4, 1],
     )
     if cfg.walls:  # one static body, so one sensor sees the robot's contacts with all three
-        h = cfg.wall_height_m
         walls = world.add_body(name="walls")
-        for name, pos, size in (
-            ("wall_front", [tx + hx + 0.01, ty, h / 2], [0.01, hy + 0.02, h / 2]),
-            ("wall_left", [tx, ty + hy + 0.01, h / 2], [hx, 0.01, h / 2]),
-            ("wall_right", [tx, ty - hy - 0.01, h / 2], [hx, 0.01, h / 2]),
-        ):
+        for name, pos, size in wall_boxes(cfg):
             walls.add_geom(
                 name=name,
                 type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -270,6 +265,20 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     key.mpos = [tx + 0.05, ty, TABLE_TOP_Z - 0.05]
     key.mquat = [1, 0, 0, 0]
     return spec
+
+
+def wall_boxes(cfg: SceneConfig) -> list[tuple[str, list[float], list[float]]]:
+    """The walls on the table's front, left and right edges (none without `cfg.walls`):
+    (name, centre, half extents), m, world frame; 2 cm thick, `wall_height_m` high."""
+    if not cfg.walls:
+        return []
+    (tx, ty), (hx, hy), h = cfg.table_center_xy, cfg.table_half_xy, cfg.wall_height_m
+    z = TABLE_TOP_Z + h / 2
+    return [
+        ("wall_front", [tx + hx + 0.01, ty, z], [0.01, hy + 0.02, h / 2]),
+        ("wall_left", [tx, ty + hy + 0.01, z], [hx, 0.01, h / 2]),
+        ("wall_right", [tx, ty - hy - 0.01, z], [hx, 0.01, h / 2]),
+    ]
 
 
 def build_model(
