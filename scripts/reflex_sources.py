@@ -4,8 +4,8 @@ force against the reflex's 20 N.
 
     python scripts/reflex_sources.py CHECKPOINT [--stage 1 --delta-r 0.3] [--episodes 32]
 
-Sources: the robot's contacts with the box, with the (virtual) table, and with pivot-grasp's
-walls (`robot_walls`). Each episode counts once, for the source that passes first (or
+Sources: the robot's contacts with the box, with the virtual table, and with pivot-grasp's
+walls' copies on it (`robot_walls`). Each episode counts once, for the source that passes first (or
 "none"). One JSON object on stdout.
 """
 

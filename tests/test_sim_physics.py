@@ -372,12 +372,14 @@ def test_the_trajectory_checks_judge_the_walls_the_simulation_collides_with():
     assert scene_table(task_config("push-grasp").scene).walls_m == ()
 
 
-@pytest.mark.parametrize(("stage", "delta_r"), [(1, 0.3), (3, 0.0)])
-def test_the_reflex_stops_a_hand_pressing_on_a_wall_at_every_stage(stage, delta_r):
-    """Pivot-grasp's walls are real in every stage (the table is relaxed, they are not). The
-    hand pointing down, fingers closed, goes 15 cm over the +y wall (its top 6 cm up at
-    y 0.26 m), then is commanded 6 cm below its top: the fingers land on it and press, and
-    the reflex ends the episode with the TCP still above the wall's top."""
+@pytest.mark.parametrize(("stage", "delta_r"), [(1, 0.1), (3, 0.0)])
+def test_the_robot_meets_pivot_grasps_walls_on_the_virtual_table(stage, delta_r):
+    """Pivot-grasp's walls are relaxed with the table: the robot meets their copies Delta_R
+    below the real ones. The hand pointing down, fingers closed, goes 15 cm over the +y
+    wall's copy (y 0.26 m, its top 6 cm - Delta_R up); in stage 1 it is commanded to the
+    table top, through the real wall, and nothing stops it; then 6 cm below the copy's top:
+    the fingers land on it and press, and the reflex ends the episode with the TCP still
+    above that top."""
     cfg = task_config("pivot-grasp", randomization="none")
     cfg = cfg.replace(
         scene=dataclasses.replace(cfg.scene, initial_arm_q=SceneConfig().initial_arm_q)
@@ -387,19 +389,22 @@ def test_the_reflex_stops_a_hand_pressing_on_a_wall_at_every_stage(stage, delta_
     env.reset(np.array([0]))
     rot = env._site_xmat[0, env._tcp_site].reshape(3, 3).copy()
     obs, _ = env.observe()
-    wall_top = np.array([[0.5, 0.26, 0.06]])
-    for target, steps in ((wall_top + [0, 0, 0.15], 40), (wall_top - [0, 0, 0.06], 40)):
-        for _ in range(steps):
+    top = 0.06 - delta_r
+    legs = [(top + 0.15, False)] + [(0.0, False)] * (stage == 1) + [(top - 0.06, True)]
+    for z, ends in legs:
+        for _ in range(40):
             action = np.zeros((1, 9))
-            action[:, :6] = toward(obs, target, rot)
+            action[:, :6] = toward(obs, np.array([[0.5, 0.26, z]]), rot)
             action[:, 6] = -1.0
             tcp_z = env.tcp_pos()[0, 2]
             result = env.step(action)
             obs = result.obs
             if result.terminated[0]:
                 break
-        assert result.terminated[0] == (target[0, 2] < 0.06), "only the press on the wall ends it"
-    assert result.reflex[0] and tcp_z > 0.06, tcp_z
+        assert result.terminated[0] == ends, f"only the press on the copy ends it (at z {z})"
+        if z == 0.0 and not ends:
+            assert tcp_z < 0.02, f"the hand must pass through the real wall, TCP at z {tcp_z}"
+    assert result.reflex[0] and tcp_z > top, tcp_z
 
 
 def _drive(env: BoxEnv, waypoints, step=None) -> bool:
@@ -566,6 +571,37 @@ def test_pregrasp_starts_are_valid_at_their_stage_and_lead_to_a_lift(stage, delt
     assert seen == {(place, closed) for place in places for closed in (False, True)}
     # A fixed script (move in, close, lift to the goal) from each start: most succeed.
     assert len(successes) >= 8 and np.mean(successes) >= 0.75, successes
+
+
+def test_pivot_grasps_pregrasp_starts_clear_the_walls_and_a_lift_from_the_grasp_succeeds():
+    """Pivot-grasp's stage-1 pre-grasp starts ("through": a side grasp of the box's +y end,
+    the wrist low toward the +y wall) touch neither the virtual table nor its walls, and
+    from the closed ones a fixed script (fingers closed, the TCP straight to the goal)
+    succeeds from nearly all (63 of 64 measured). With the walls real in stage 1 the wrist
+    began inside the +y wall in most of them and 1 of 64 succeeded."""
+    cfg = task_config("pivot-grasp")
+    privileges = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=1.0,
+        pregrasp_closed_fraction=1.0,
+        pregrasp_demo_episodes=0,  # stage 1 has none; skips the script's 64 rollouts
+    )
+    n = 16
+    env = BoxEnv(cfg.replace(privileges=privileges), n, seed=1, nthread=1, help_starts=True)
+    env.set_privileges(1, 0.3, 0.85, 0)
+    env.reset(np.arange(n))
+    assert (env.start_place == START_PLACES.index("through")).all()
+    succeeded, ended = np.zeros(n, bool), np.zeros(n, bool)
+    for t in range(150):
+        action = np.zeros((n, 9))
+        action[:, :3] = np.clip((env.goal - env.tcp_pos()) / 0.02, -1.0, 1.0) * 0.5
+        action[:, 6] = -1.0
+        result = env.step(action)
+        if t == 0:
+            assert result.robot_table_force.max() < 1.0, "a start touches the table or a wall"
+        succeeded |= ~ended & env.succeeded
+        ended |= result.terminated | result.truncated
+    assert succeeded.sum() >= 14, succeeded
 
 
 DESCENT = 25  # control steps `_push_along_the_box` takes to lower the hand

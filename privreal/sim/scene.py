@@ -11,11 +11,11 @@ conaffinity bits) implements constraint relaxation without recompiling:
                                robot can copy, so in stage 1 the arm passes through the box
                                as through the table
     robot  <-> virtual table   always (a mocap box whose top sits Delta_R below the table
-                               top; Delta_R = 0 makes it the real table for the robot)
-    robot  <-> walls           always (pivot-grasp only; walls stand above the table top;
-                               the reflex and distill's table filter count these contacts)
-    object <-> real table      always
-    robot  <-> real table      never (the virtual table stands in for it)
+                               top, with pivot-grasp's walls on it; Delta_R = 0 makes it the
+                               real table and walls for the robot; the reflex and distill's
+                               table filter count these contacts)
+    object <-> real table      always (and the real walls)
+    robot  <-> real table      never (the virtual table and its walls stand in for them)
 """
 
 import dataclasses
@@ -194,21 +194,26 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         conaffinity=0,
         rgba=[0.6, 0.5, 0.4, 1],
     )
-    if cfg.walls:  # one static body, so one sensor sees the robot's contacts with all three
-        walls = world.add_body(name="walls")
+    # The walls stand on the table's edges, so they are relaxed with it: the real ones stop the
+    # box, and the robot meets their copies on the virtual table, Delta_R below. Real in
+    # every stage, a side grasp's wrist stood inside the +y wall in 0.8 of pivot-grasp's
+    # pre-grasp starts (docs/RESULTS.md, section 29).
+    vt_pos = np.array([tx, ty, TABLE_TOP_Z - 0.05])
+    if cfg.walls:
+        walls = world.add_body(name="walls")  # one static body: the checks read its geoms
         for name, pos, size in wall_boxes(cfg):
             walls.add_geom(
                 name=name,
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=size,
                 pos=pos,
-                contype=_TABLE | _VIRTUAL,
+                contype=_TABLE,
                 conaffinity=0,
                 rgba=[0.5, 0.5, 0.5, 1],
             )
     # The real table's footprint, so at Delta_R = 0 the robot meets exactly the real table
     # (a hand beyond the table edge may go below the table top, as on the real robot).
-    vt = world.add_body(name="virtual_table", mocap=True, pos=[tx, ty, TABLE_TOP_Z - 0.05])
+    vt = world.add_body(name="virtual_table", mocap=True, pos=vt_pos)
     vt.add_geom(
         name="virtual_table",
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -217,6 +222,18 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         conaffinity=0,
         rgba=[0.3, 0.6, 0.9, 0.3],
     )
+    if cfg.walls:  # one body, so one sensor sees the robot's contacts with all three
+        virtual_walls = vt.add_body(name="virtual_walls")
+        for name, pos, size in wall_boxes(cfg):
+            virtual_walls.add_geom(
+                name=f"virtual_{name}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=size,
+                pos=np.array(pos) - vt_pos,
+                contype=_VIRTUAL,
+                conaffinity=0,
+                rgba=[0.3, 0.6, 0.9, 0.3],
+            )
 
     bx, by, bz = cfg.box_size_m
     obj = world.add_body(name="object", pos=[tx, ty, TABLE_TOP_Z + bz / 2])
@@ -249,8 +266,10 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     _add_net_contact(spec, "hand_object", "panda_hand", "object")  # the hand, both fingers
     _add_net_contact(spec, "robot_object", "panda_link0", "object")  # the whole robot
     _add_net_contact(spec, "robot_table", "panda_link0", "virtual_table")
-    if cfg.walls:  # the walls are real at every stage: the reflex and distill's filter see them
-        _add_net_contact(spec, "robot_walls", "panda_link0", "walls", mujoco.mjtObj.mjOBJ_BODY)
+    if cfg.walls:  # the virtual walls: the reflex and distill's filter see them
+        _add_net_contact(
+            spec, "robot_walls", "panda_link0", "virtual_walls", mujoco.mjtObj.mjOBJ_BODY
+        )
 
     # Harder contacts: at MuJoCo's default impedance (0.9-0.95) a policy pressed the finger
     # pads 1.2-1.7 cm into the box's sides, wedging it; here 5-9 mm (success also bounds the
@@ -262,7 +281,7 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
     key = spec.add_key(name="home")
     key.qpos = np.concatenate([home, [0.04, 0.04], [tx, ty, TABLE_TOP_Z + bz / 2, 1, 0, 0, 0]])
     key.ctrl = np.concatenate([home, [0.04]])
-    key.mpos = [tx + 0.05, ty, TABLE_TOP_Z - 0.05]
+    key.mpos = vt_pos  # Delta_R = 0 (until session 33 5 cm toward +x of the real table)
     key.mquat = [1, 0, 0, 0]
     return spec
 

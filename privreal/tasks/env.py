@@ -1025,9 +1025,9 @@ def _start_qs(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arm joints (M, 7) rad with the TCP at `targets` (M, 3) m in the orientations `rots`
     (M, 3, 3) (columns in world), and (M,) bools: whether each was reached (2 mm, 1 deg),
-    and whether the robot, fingers open,
-    touches the box lying at `boxes` (M, 3) (x m, y m, yaw rad) or the virtual table at
-    `virtual_table_pos` (3,) m. Damped least squares from the start pose, all at once."""
+    and whether the robot, fingers open, touches the box lying at `boxes` (M, 3) (x m, y m,
+    yaw rad) or the virtual table (and its walls) at `virtual_table_pos` (3,) m. Damped least
+    squares from the start pose, all at once."""
     n = len(targets)
     batch = mujoco.batch.Batch(model, n, 2, persistent=False)
     qpos, site_xpos, site_xmat = (
@@ -1053,8 +1053,10 @@ def _start_qs(
     )
     touches = np.zeros(n, dtype=bool)
     data = mujoco.MjData(model)
-    obstacles = {model.geom("object").id, model.geom("virtual_table").id}
-    fixed = {0, model.body("object").id, model.body("virtual_table").id}
+    names = ("object", "virtual_table", "virtual_walls")  # no walls in push-grasp: id -1
+    fixed = {mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in names} - {-1}
+    obstacles = {g for g in range(model.ngeom) if model.geom_bodyid[g] in fixed}
+    fixed.add(0)
     obj = model.jnt_qposadr[model.joint("object").id]
     for i in np.flatnonzero(reached):
         mujoco.mj_resetDataKeyframe(model, data, 0)
