@@ -195,12 +195,12 @@ def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         rgba=[0.6, 0.5, 0.4, 1],
     )
     # The walls stand on the table's edges, so they are relaxed with it: the real ones stop the
-    # box, and the robot meets their copies on the virtual table, Delta_R below. Real in
-    # every stage, a side grasp's wrist stood inside the +y wall in 0.8 of pivot-grasp's
-    # pre-grasp starts (docs/RESULTS.md, section 29).
+    # box, and the robot meets their copies on the virtual table, Delta_R below. With the
+    # walls real for the robot in every stage, 47 of 64 of pivot-grasp's stage-1 pre-grasp
+    # starts began with the robot inside one (docs/RESULTS.md, section 29).
     vt_pos = np.array([tx, ty, TABLE_TOP_Z - 0.05])
     if cfg.walls:
-        walls = world.add_body(name="walls")  # one static body: the checks read its geoms
+        walls = world.add_body(name="walls")  # the real walls: they stop the box
         for name, pos, size in wall_boxes(cfg):
             walls.add_geom(
                 name=name,
