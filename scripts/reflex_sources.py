@@ -5,8 +5,9 @@ force against the reflex's 20 N.
     python scripts/reflex_sources.py CHECKPOINT [--stage 1 --delta-r 0.3] [--episodes 32]
 
 Sources: the robot's contacts with the box, with the virtual table, and with pivot-grasp's
-walls' copies on it (`robot_walls`). Each episode counts once, for the source that passes first (or
-"none"). One JSON object on stdout.
+walls' copies on it (`robot_walls`). Each episode counts once, for the source that passes
+first (or "none"); its step is the control step (from 0) whose window first passes. One JSON
+object on stdout.
 """
 
 import argparse
@@ -54,8 +55,8 @@ def main() -> None:
     median = np.stack(
         [np.median(loads[t - window + 1 : t + 1], axis=0) for t in range(window - 1, len(loads))]
     )
-    over = median > threshold  # (T, n, S)
-    first = np.where(over.any(axis=0), over.argmax(axis=0), len(loads))  # (n, S) steps
+    over = median > threshold  # (T - window + 1, n, S): median[j] ends at step j + window - 1
+    first = np.where(over.any(axis=0), over.argmax(axis=0) + window - 1, len(loads))  # (n, S)
     counts = dict.fromkeys([*sources, "none"], 0)
     for i in range(n):
         j = int(np.argmin(first[i]))
