@@ -12,12 +12,13 @@ iteration; a promotion needs at least `window` such episodes (the last `window` 
 rate above `threshold`. The window is cleared after every change, so one success streak can
 trigger at most one step.
 
-Stage 3, with `pregrasp_demo_advance_steps` set: the demo starts' step window (those control
-steps of the scripted rollouts the "demo" starts are drawn from) moves that many steps earlier
-each time demo starts begun under the current state in the window's front half (the trainer
-feeds only those) succeed above `pregrasp_demo_advance_rate` over a full window of them; at
-step 0 it stays. A reverse curriculum along the demonstration,
-as Salimans & Chen (2018) moved the start of Montezuma's Revenge back along one.
+Stages 2 and 3 (those with demo starts), with `pregrasp_demo_advance_steps` set: the demo
+starts' step window (those control steps of the scripted rollouts the "demo" starts are drawn
+from) moves that many steps earlier each time demo starts begun under the current state in the
+window's front half (the trainer feeds only those) succeed above `pregrasp_demo_advance_rate`
+over a full window of them; at step 0 it stays. A reverse curriculum along the demonstration,
+as Salimans & Chen (2018) moved the start of Montezuma's Revenge back along one. In stage 2 a
+promotion is decided first; a move, like a promotion, starts both windows afresh.
 """
 
 import dataclasses
@@ -83,9 +84,14 @@ class Curriculum:
                 window.append(bool(ok))
 
     def update(self, iteration: int) -> bool:
-        """Promote if the window is full and its success rate beats the threshold."""
-        if self.state.stage == 3:
-            return self._advance_demo_steps(iteration)
+        """Promote if the window is full and its success rate beats the threshold; else, in
+        stages 2 and 3 (where demo starts are drawn), move the demo window if the demo starts
+        from its front half succeed above the rate. True if the state changed."""
+        if self.state.stage != 3 and self._promote(iteration):
+            return True
+        return self.state.stage >= 2 and self._advance_demo_steps(iteration)
+
+    def _promote(self, iteration: int) -> bool:
         if len(self._window) < self.cfg.success_window:
             return False
         rate = self.success_rate

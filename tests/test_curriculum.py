@@ -87,7 +87,7 @@ def test_state_round_trip():
     assert again.state == cur.state and again.success_rate == cur.success_rate
 
 
-def test_stage3_demo_window_moves_earlier_on_demo_success_and_stops_at_step_0():
+def test_the_demo_window_moves_earlier_on_demo_success_and_stops_at_step_0():
     """advance 25, rate 0.5, window (60, 160): a full window of demo starts above 50 %
     moves it to (35, 135), then (10, 110), then (0, 100), where it stays. Exactly 50 %, a
     window not full, ordinary successes, episodes begun before a move and stage 1 move
@@ -121,7 +121,15 @@ def test_stage3_demo_window_moves_earlier_on_demo_success_and_stops_at_step_0():
 
     staged = Curriculum("full", cfg)
     staged.record([True] * 10, [0] * 10, demo=True)
-    assert not staged.update(0) and staged.state.demo_steps == [60, 160], "stage 3 only"
+    assert not staged.update(0) and staged.state.demo_steps == [60, 160], "no demos in stage 1"
+    staged = Curriculum("no-stage1", cfg)  # stage 2, alpha 0.85
+    staged.record([True] * 10, [0] * 10, demo=True)
+    assert staged.update(0) and staged.state.demo_steps == [35, 135]
+    assert (staged.state.stage, staged.state.alpha) == (2, 0.85)
+    staged.record([True] * 10, [1] * 10, demo=True)
+    staged.record([True] * 10, [1] * 10)
+    assert staged.update(1) and staged.state.demo_steps == [35, 135], "a promotion first"
+    assert staged.state.alpha == pytest.approx(0.765) and not staged._demo_window
 
 
 def test_unknown_mode_is_bad_input():

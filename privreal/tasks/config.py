@@ -283,7 +283,7 @@ class PrivilegeConfig:
     # steps 50-69 and push at 70-110; the policy finished 0.29-0.38 of the starts from
     # 100-149, none from 50-99: docs/RESULTS.md, sections 17-18). None: all steps.
     pregrasp_demo_steps: tuple[int, int] | None = None
-    # Stage 3: when demo starts from the window's front half succeed above
+    # Stages 2-3: when demo starts from the window's front half succeed above
     # demo_advance_rate over a success_window of them, the window above moves this many steps
     # earlier (its width kept, its start not below 0): a reverse curriculum toward the
     # ordinary start, its window kept in the curriculum's state. The front half decides: over
