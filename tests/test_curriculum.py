@@ -91,7 +91,7 @@ def test_the_demo_window_moves_earlier_on_demo_success_and_stops_at_step_0():
     """advance 25, rate 0.5, window (60, 160): a full window of demo starts above 50 %
     moves it to (35, 135), then (10, 110), then (0, 100), where it stays. Exactly 50 %, a
     window not full, ordinary successes, episodes begun before a move and stage 1 move
-    nothing."""
+    nothing. Stage 2 moves it too, a promotion decided first (and clearing the demo window)."""
     cfg = PrivilegeConfig(
         success_window=10,
         pregrasp_demo_steps=(60, 160),
