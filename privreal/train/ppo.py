@@ -18,7 +18,10 @@ class PPOConfig:
     schedule: str = "adaptive"
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
-    entropy_coef: float = 0.001  # 0.006 doubled every action std (0.5 -> 1.0) in 6M steps
+    # 0.006 doubled every action std (0.5 -> 1.0) in 6M steps. Under pivot-grasp's sparse
+    # return (3-4 an episode) 0.001 still grew the stds by a quarter in 7M steps and its
+    # learned re-grasp came apart; 0 kept them (docs/RESULTS.md, section 32).
+    entropy_coef: float = 0.001
     # 100 steps (4 s) at 25 Hz. The scripted stage-3 solution lifts about 270 steps in;
     # 0.995 in stage 3 changed no success in 11.9M steps (docs/RESULTS.md, section 17).
     gamma: float = 0.99
