@@ -56,8 +56,29 @@ def test_a_plain_gaussian_actor_loads_into_a_bounded_one_and_acts_the_same():
         torch.testing.assert_close(actors[1](obs), actors[0](obs))
 
 
-@pytest.mark.parametrize("field", [{"gamma": 1.0}, {"gamma": 0.0}, {"action_bound_loss": -0.1}])
-def test_ppo_config_refuses_a_discount_outside_0_1_and_a_negative_bounds_loss(field):
+@pytest.mark.parametrize("bound_loss", [0.0, 0.1])
+def test_the_std_floor_clamps_the_std_and_stops_its_gradient_below_the_floor(bound_loss):
+    """Floor 0.2, std parameters 0.05 (the first action) and 0.3 (the other eight): the
+    samples' and the entropy's std is max(param, 0.2) = 0.2 and 0.3; PPO's loss
+    (log-probability and entropy) reaches only the parameters above the floor."""
+    obs = TensorDict({"policy": torch.randn(4, 5)}, batch_size=[4])
+    cfg = PPOConfig(min_action_std=0.2, action_bound_loss=bound_loss).runner_cfg()["actor"]
+    kwargs = {k: v for k, v in cfg.items() if k != "class_name"}
+    actor = MLPModel(obs, {"actor": ["policy"]}, "actor", 9, **kwargs)
+    dist = actor.distribution
+    with torch.no_grad():
+        dist.std_param.copy_(torch.tensor([0.05] + [0.3] * 8))
+    dist.update(torch.zeros(4, 9))
+    torch.testing.assert_close(dist.std, torch.tensor([[0.2] + [0.3] * 8] * 4))
+    (dist.log_prob(torch.full((4, 9), 0.5)).sum() + dist.entropy.sum()).backward()
+    assert dist.std_param.grad[0] == 0.0 and torch.all(dist.std_param.grad[1:] != 0.0)
+
+
+@pytest.mark.parametrize(
+    "field",
+    [{"gamma": 1.0}, {"gamma": 0.0}, {"action_bound_loss": -0.1}, {"min_action_std": -0.1}],
+)
+def test_ppo_config_refuses_a_discount_outside_0_1_and_a_negative_bounds_loss_or_floor(field):
     with pytest.raises(BadInput, match="must be in"):
         PPOConfig(**field)
 
@@ -98,6 +119,10 @@ def test_a_beta_head_keeps_samples_and_means_inside_the_clip_and_its_gradient_al
     [
         ({"action_distribution": "tanh"}, "give gaussian or beta"),
         ({"action_distribution": "beta", "action_bound_loss": 0.1}, "bounded already"),
+        (
+            {"action_distribution": "beta", "action_bound_loss": 0.0, "min_action_std": 0.1},
+            "has none",
+        ),
     ],
 )
 def test_ppo_config_refuses_an_unknown_head_and_a_bounds_loss_on_a_beta_head(field, message):

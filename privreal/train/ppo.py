@@ -38,12 +38,17 @@ class PPOConfig:
     # the clip (docs/RESULTS.md, sections 19-20); init_std and the bounds loss do not apply.
     # The head's shape differs, so a Gaussian checkpoint cannot resume as a Beta one.
     action_distribution: str = "gaussian"
+    # A floor under every action's std (the env's action units, where 1 is a 2 cm TCP move):
+    # rsl-rl's std_range, which clamps the std the samples and the entropy use, so the
+    # parameter gets no gradient while below it. 0 leaves rsl-rl's 1e-6. A Gaussian's only;
+    # the deterministic policy (play, distill) uses the mean and is not affected.
+    min_action_std: float = 0.0
 
     def __post_init__(self):
-        if not 0.0 < self.gamma < 1.0 or self.action_bound_loss < 0.0:
+        if not 0.0 < self.gamma < 1.0 or self.action_bound_loss < 0.0 or self.min_action_std < 0.0:
             raise BadInput(
-                f"gamma {self.gamma} must be in (0, 1) and action_bound_loss "
-                f"{self.action_bound_loss} >= 0"
+                f"gamma {self.gamma} must be in (0, 1), action_bound_loss "
+                f"{self.action_bound_loss} and min_action_std {self.min_action_std} >= 0"
             )
         if self.action_distribution not in ("gaussian", "beta"):
             raise BadInput(
@@ -53,6 +58,10 @@ class PPOConfig:
             raise BadInput(
                 "action_bound_loss bounds a Gaussian mean; a beta head is bounded already: "
                 "set it to 0"
+            )
+        if self.action_distribution == "beta" and self.min_action_std:
+            raise BadInput(
+                "min_action_std floors a Gaussian's std; a beta head has none: set it to 0"
             )
 
     def runner_cfg(self) -> dict:
@@ -90,11 +99,12 @@ class PPOConfig:
     def _distribution_cfg(self) -> dict:
         if self.action_distribution == "beta":
             return {"class_name": "BetaDistribution", "action_range": (-1.0, 1.0)}
+        gaussian = {"init_std": self.init_std, "std_range": (max(self.min_action_std, 1e-6), 1e6)}
         if not self.action_bound_loss:
-            return {"class_name": "GaussianDistribution", "init_std": self.init_std}
+            return {"class_name": "GaussianDistribution", **gaussian}
         return {
             "class_name": "privreal.train.bounded:BoundedGaussian",
-            "init_std": self.init_std,
+            **gaussian,
             "bound_loss_coef": self.action_bound_loss,
             "bounded_dims": list(range(6)),
         }
