@@ -21,7 +21,8 @@ cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, 
 `pregrasp_demo_advance_steps=25`, `--scene` any `SceneConfig` field, e.g.
 `table_half_xy=[0.3,0.2]` (the demo starts are the scripted rollouts in the branch's scene),
 and `--ppo` any `PPOConfig` field, e.g. `gamma=0.995` (the
-discount per 40 ms control step) or `action_bound_loss=0.1`.
+discount per 40 ms control step), `action_bound_loss=0.1` or `min_action_std=0.2` (a floor
+under every action's std).
 `--neutral-force` zeroes the actor's outputs for the virtual force
 (`checkpoint.zero_force_outputs`, as the trainer does when a promotion switches the force
 on), e.g. for a branch that switches it on with `force_in_stage1=true`.
