@@ -125,6 +125,6 @@ def test_a_beta_head_keeps_samples_and_means_inside_the_clip_and_its_gradient_al
         ),
     ],
 )
-def test_ppo_config_refuses_an_unknown_head_and_a_bounds_loss_on_a_beta_head(field, message):
+def test_ppo_config_refuses_an_unknown_head_and_a_bound_or_floor_on_a_beta_head(field, message):
     with pytest.raises(BadInput, match=message):
         PPOConfig(**field)

@@ -99,7 +99,7 @@ class PPOConfig:
     def _distribution_cfg(self) -> dict:
         if self.action_distribution == "beta":
             return {"class_name": "BetaDistribution", "action_range": (-1.0, 1.0)}
-        gaussian = {"init_std": self.init_std, "std_range": (max(self.min_action_std, 1e-6), 1e6)}
+        gaussian = {"init_std": self.init_std, "std_range": (self.min_action_std, 1e6)}
         if not self.action_bound_loss:
             return {"class_name": "GaussianDistribution", **gaussian}
         return {
