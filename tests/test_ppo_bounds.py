@@ -12,6 +12,13 @@ from privreal.train.bounded import BoundedGaussian
 from privreal.train.ppo import PPOConfig
 
 
+def _actor(ppo: PPOConfig, obs: TensorDict) -> MLPModel:
+    """The actor (9 actions) that `ppo.runner_cfg()` describes, for observations like `obs`."""
+    cfg = ppo.runner_cfg()["actor"]
+    kwargs = {k: v for k, v in cfg.items() if k != "class_name"}
+    return MLPModel(obs, {"actor": ["policy"]}, "actor", 9, **kwargs)
+
+
 def test_the_hook_adds_the_bounds_loss_gradient_to_the_log_probability_gradient():
     """coef 0.5, dims 0 and 1 bounded at 1, a batch of two: d/dmean of coef * mean over the
     batch of relu(|mean| - 1)^2 is 0.5 * excess; dim 2 (not bounded) and means inside the
@@ -45,11 +52,7 @@ def test_no_gradient_no_hook_and_the_samples_are_the_gaussians():
 def test_a_plain_gaussian_actor_loads_into_a_bounded_one_and_acts_the_same():
     """Branching a checkpoint onto the bounds loss keeps its weights and its policy."""
     obs = TensorDict({"policy": torch.randn(4, 5)}, batch_size=[4])
-    actors = []
-    for ppo in (PPOConfig(action_bound_loss=0.0), PPOConfig(action_bound_loss=0.1)):
-        cfg = ppo.runner_cfg()["actor"]
-        kwargs = {k: v for k, v in cfg.items() if k != "class_name"}
-        actors.append(MLPModel(obs, {"actor": ["policy"]}, "actor", 9, **kwargs))
+    actors = [_actor(PPOConfig(action_bound_loss=b), obs) for b in (0.0, 0.1)]
     assert isinstance(actors[1].distribution, BoundedGaussian)
     actors[1].load_state_dict(actors[0].state_dict(), strict=True)
     with torch.inference_mode():
@@ -62,10 +65,7 @@ def test_the_std_floor_clamps_the_std_and_stops_its_gradient_below_the_floor(bou
     samples' and the entropy's std is max(param, 0.2) = 0.2 and 0.3; PPO's loss
     (log-probability and entropy) reaches only the parameters above the floor."""
     obs = TensorDict({"policy": torch.randn(4, 5)}, batch_size=[4])
-    cfg = PPOConfig(min_action_std=0.2, action_bound_loss=bound_loss).runner_cfg()["actor"]
-    kwargs = {k: v for k, v in cfg.items() if k != "class_name"}
-    actor = MLPModel(obs, {"actor": ["policy"]}, "actor", 9, **kwargs)
-    dist = actor.distribution
+    dist = _actor(PPOConfig(min_action_std=0.2, action_bound_loss=bound_loss), obs).distribution
     with torch.no_grad():
         dist.std_param.copy_(torch.tensor([0.05] + [0.3] * 8))
     dist.update(torch.zeros(4, 9))
@@ -89,14 +89,7 @@ def test_a_beta_head_keeps_samples_and_means_inside_the_clip_and_its_gradient_al
     2 x 51/52 - 1 = 50/52; every sample lies within [-1, 1], and the log-probability of an
     action well inside still has a finite, nonzero gradient at those raw outputs."""
     obs = TensorDict({"policy": torch.randn(64, 5)}, batch_size=[64])
-    cfg = PPOConfig(action_distribution="beta", action_bound_loss=0.0).runner_cfg()["actor"]
-    actor = MLPModel(
-        obs,
-        {"actor": ["policy"]},
-        "actor",
-        9,
-        **{k: v for k, v in cfg.items() if k != "class_name"},
-    )
+    actor = _actor(PPOConfig(action_distribution="beta", action_bound_loss=0.0), obs)
     last = actor.mlp[-2]  # Linear(64, 2 x 9): alpha's raw outputs, then beta's
     with torch.no_grad():
         last.weight.zero_()
