@@ -23,7 +23,10 @@ with the gate open and the share of those with the TCP over the box's highest co
 the steps with the box held (both pads within 3 mm) with the gate's share of them and the
 virtual force's mean component toward the TCP then (N), and the hand
 riding on the box (a pad within 1 mm of it, the TCP 4 cm or more above its centre, the box
-resting on the table) for 1 s or more, and the share of steps riding; the resting box's mean
+resting on the table) for 1 s or more, and the share of steps riding; the share of steps with
+the TCP over the level resting box's top face (within its x-y extent, above its top: hovering
+or standing on it, the reach term's optimum) and the share of episodes spending more than
+half their steps there; the resting box's mean
 x-y travel (m) and its shares by who moved it (`MOVERS`), and the hand's mean downward force
 on the resting box while touching it (N). `--force-only-on-resting-box` probes an older
 checkpoint under that rule, `--delta-v` under another velocity gate. One JSON object on
@@ -128,7 +131,7 @@ def probe(
         gate_steps, gate_over_top, steps = (np.zeros(episodes) for _ in range(3))
         held_steps, held_gate, held_pull, riding = (np.zeros(episodes) for _ in range(4))
         travel = {mover: np.zeros(episodes) for mover in MOVERS}  # resting box's x-y path, m
-        press, touch_steps = np.zeros(episodes), np.zeros(episodes)
+        press, touch_steps, over_top = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
         box0 = env.object_pos().copy()
         for _ in range(env.max_steps):
             held = active & env.pads_hold()
@@ -174,6 +177,12 @@ def probe(
                 & env.box_resting()
                 & (rot[:, 2, 2] > 0.9)  # level
             )
+            over_top += live & (
+                np.all(np.abs(local[:, :2]) < half[:, :2], axis=1)
+                & (local[:, 2] > half[:, 2])
+                & env.box_resting()
+                & (rot[:, 2, 2] > 0.9)
+            )
             moved |= live & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
             riding += live & (
                 np.any(env.pad_object_distance() <= 0.001, axis=1)
@@ -206,6 +215,12 @@ def probe(
                 ),
                 "riding_1s": float(np.mean(riding[sel] >= 1.0 / env.dt)) if sel.any() else None,
                 "riding_steps": float(riding[sel].sum() / steps[sel].sum()) if sel.any() else None,
+                "over_top_steps": float(over_top[sel].sum() / steps[sel].sum())
+                if sel.any()
+                else None,
+                "over_top_half": float(np.mean(over_top[sel] > steps[sel] / 2))
+                if sel.any()
+                else None,
                 "held_steps": int(held_steps[sel].sum()),
                 "gate_open_while_held": (
                     float(held_gate[sel].sum() / held_steps[sel].sum())
