@@ -17,6 +17,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from privreal.sim.render import write_filmstrip
@@ -53,13 +54,15 @@ def main() -> None:
     start_qpos = env._qpos.copy()
     obs, _ = env.observe()
     states, first, ended = [], np.full(n, -1), np.full(n, env.max_steps - 1)
+    live = np.ones(n, dtype=bool)  # the first episode still running (env.step resets an ended one)
     for t in range(env.max_steps):
         states.append((env._qpos.copy(), env._mocap.copy()))
         result = env.step(policy(obs))
         obs = result.obs
-        first[(first < 0) & result.success] = t
-        done = (result.terminated | result.truncated) & (ended == env.max_steps - 1)
+        first[(first < 0) & result.success & live] = t
+        done = live & (result.terminated | result.truncated)
         ended[done] = t
+        live &= ~done
     print("successes:", int((first >= 0).sum()), "of", n, "first success steps:", first.tolist())
     pick = np.flatnonzero(first < 0) if demo else np.flatnonzero(first >= 0)
     if not len(pick):
@@ -87,8 +90,6 @@ def main() -> None:
 def _print_frames(env: BoxEnv, qpos: list[np.ndarray]) -> None:
     """Per state (qpos (nq,)): the TCP's and the box's position (cm) and the box's tilt from
     upright (deg), from the model's kinematics at that state."""
-    import mujoco
-
     data = mujoco.MjData(env.model)
     for q in qpos:
         data.qpos[:] = q

@@ -170,18 +170,14 @@ def probe(
             rot = env._site_xmat[:, env._obj_site].reshape(-1, 3, 3)
             local = np.einsum("nji,nj->ni", rot, env.tcp_pos() - env.object_pos())
             half = env.half_size
-            behind_low |= live & (
+            level_resting = live & env.box_resting() & (rot[:, 2, 2] > 0.9)
+            behind_low |= level_resting & (
                 (local[:, 1] < -half[:, 1])
                 & (np.abs(local[:, 0]) < half[:, 0])
                 & (local[:, 2] < half[:, 2] + 0.02)
-                & env.box_resting()
-                & (rot[:, 2, 2] > 0.9)  # level
             )
-            over_top += live & (
-                np.all(np.abs(local[:, :2]) < half[:, :2], axis=1)
-                & (local[:, 2] > half[:, 2])
-                & env.box_resting()
-                & (rot[:, 2, 2] > 0.9)
+            over_top += level_resting & (
+                np.all(np.abs(local[:, :2]) < half[:, :2], axis=1) & (local[:, 2] > half[:, 2])
             )
             moved |= live & (np.linalg.norm((env.object_pos() - box0)[:, :2], axis=1) > 0.1)
             riding += live & (
