@@ -42,10 +42,30 @@ import mujoco
 import numpy as np
 
 from privreal.sim.scene import HAND_BODIES, TABLE_TOP_Z
+from privreal.tasks.config import PrivilegeConfig, TaskConfig
 from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
 
 AFTER_STEPS = (5, 10, 20, 30)
+
+
+def demo_start_config(cfg: TaskConfig, demo_steps: tuple[int, int] | None) -> TaskConfig:
+    """`cfg` with every start a demo start from control steps [LO, HI) of the scripted
+    rollouts (64 of them if `cfg` has none), none from the keep share; with `demo_steps`
+    None, every start ordinary."""
+    demo = demo_steps is not None
+    pc = dataclasses.replace(
+        cfg.privileges,
+        pregrasp_start_fraction=float(demo),
+        pregrasp_demo_episodes=cfg.privileges.pregrasp_demo_episodes
+        or PrivilegeConfig().pregrasp_demo_episodes,
+        pregrasp_demo_share=1.0,
+        pregrasp_demo_steps=demo_steps,
+        pregrasp_demo_keep_share=0.0,
+        # without a window there is none to move (ordinary starts)
+        pregrasp_demo_advance_steps=cfg.privileges.pregrasp_demo_advance_steps if demo else 0,
+    )
+    return cfg.replace(privileges=pc)
 
 
 def trace(
@@ -59,19 +79,8 @@ def trace(
     hold_until_overhang_m: float = np.inf,
 ) -> dict:
     ckpt = checkpoint.load(path)
-    cfg = checkpoint.task_config_of(ckpt)
     demo = demo_steps is not None
-    pc = dataclasses.replace(
-        cfg.privileges,
-        pregrasp_start_fraction=float(demo),
-        pregrasp_demo_episodes=cfg.privileges.pregrasp_demo_episodes or 64,
-        pregrasp_demo_share=1.0,
-        pregrasp_demo_steps=demo_steps,
-        pregrasp_demo_keep_share=0.0,
-        # without a window there is none to move (ordinary starts)
-        pregrasp_demo_advance_steps=cfg.privileges.pregrasp_demo_advance_steps if demo else 0,
-    )
-    cfg = cfg.replace(privileges=pc)
+    cfg = demo_start_config(checkpoint.task_config_of(ckpt), demo_steps)
     policy = checkpoint.policy_from_checkpoint(ckpt)
     env = BoxEnv(cfg, episodes, seed=seed, help_starts=demo)
     state = ckpt["infos"]["curriculum"]["state"]

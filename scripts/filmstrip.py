@@ -14,14 +14,13 @@ from upright (deg).
 """
 
 import argparse
-import dataclasses
 from pathlib import Path
 
 import mujoco
 import numpy as np
+from demo_start_trace import demo_start_config  # scripts/ is on a script's path
 
 from privreal.sim.render import write_filmstrip
-from privreal.tasks.config import PrivilegeConfig
 from privreal.tasks.env import BoxEnv
 from privreal.train import checkpoint
 
@@ -38,17 +37,9 @@ def main() -> None:
     ckpt = checkpoint.load(args.checkpoint)
     cfg, policy = checkpoint.task_config_of(ckpt), checkpoint.policy_from_checkpoint(ckpt)
     demo = args.demo_steps is not None
-    pc = dataclasses.replace(
-        cfg.privileges,
-        pregrasp_start_fraction=1.0 if demo else 0.0,
-        pregrasp_demo_episodes=cfg.privileges.pregrasp_demo_episodes
-        or PrivilegeConfig().pregrasp_demo_episodes,
-        pregrasp_demo_share=1.0,
-        pregrasp_demo_steps=tuple(args.demo_steps) if demo else None,
-        pregrasp_demo_keep_share=0.0,
-    )
     n = 8
-    env = BoxEnv(cfg.replace(privileges=pc), n, seed=21, help_starts=demo)
+    starts = demo_start_config(cfg, tuple(args.demo_steps) if demo else None)
+    env = BoxEnv(starts, n, seed=21, help_starts=demo)
     env.set_privileges(args.stage, args.delta_r, args.alpha or cfg.privileges.alpha_min, 0)
     env.reset(np.arange(n))
     start_qpos = env._qpos.copy()
