@@ -22,7 +22,7 @@ cleared). `--privilege` sets any other `PrivilegeConfig` field to a JSON value, 
 `table_half_xy=[0.3,0.2]` (the demo starts are the scripted rollouts in the branch's scene),
 and `--ppo` any `PPOConfig` field, e.g. `gamma=0.995` (the
 discount per 40 ms control step), `action_bound_loss=0.1` or `min_action_std=0.2` (a floor
-under every action's std).
+under every action's std; `min_action_std=[0,0,0.3,0,0,0,0,0,0]` the z move's alone).
 `--neutral-force` zeroes the actor's outputs for the virtual force
 (`checkpoint.zero_force_outputs`, as the trainer does when a promotion switches the force
 on), e.g. for a branch that switches it on with `force_in_stage1=true`.

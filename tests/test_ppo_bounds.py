@@ -1,6 +1,8 @@
 """The bounds loss on the policy's mean (privreal.train.bounded), the beta head and the PPO
 settings."""
 
+import dataclasses
+
 import pytest
 import torch
 from rsl_rl.models import MLPModel
@@ -8,6 +10,7 @@ from rsl_rl.modules.distribution import GaussianDistribution
 from tensordict import TensorDict
 
 from privreal.errors import BadInput
+from privreal.train import checkpoint
 from privreal.train.bounded import BoundedGaussian
 from privreal.train.ppo import PPOConfig
 
@@ -74,9 +77,39 @@ def test_the_std_floor_clamps_the_std_and_stops_its_gradient_below_the_floor(bou
     assert dist.std_param.grad[0] == 0.0 and torch.all(dist.std_param.grad[1:] != 0.0)
 
 
+def test_a_floor_per_action_floors_only_its_own_actions_std():
+    """Floor 0.3 on the z move (action 2) alone, every std parameter 0.05: the z move's std is
+    0.3 and gets no gradient, the other eight keep 0.05 and their gradient; a floor of the
+    wrong length (5 values for 9 actions) is refused."""
+    obs = TensorDict({"policy": torch.randn(4, 5)}, batch_size=[4])
+    floor = (0.0, 0.0, 0.3) + (0.0,) * 6
+    dist = _actor(PPOConfig(min_action_std=floor, action_bound_loss=0.0), obs).distribution
+    with torch.no_grad():
+        dist.std_param.fill_(0.05)
+    dist.update(torch.zeros(4, 9))
+    torch.testing.assert_close(dist.std, torch.tensor([[0.05, 0.05, 0.3] + [0.05] * 6] * 4))
+    (dist.log_prob(torch.full((4, 9), 0.5)).sum() + dist.entropy.sum()).backward()
+    assert dist.std_param.grad[2] == 0.0 and torch.all(dist.std_param.grad[[0, 1, 3]] != 0.0)
+    with pytest.raises(BadInput, match="5 values: give 1 or 9"):
+        _actor(PPOConfig(min_action_std=(0.1,) * 5), obs)
+
+
+def test_a_per_action_floor_set_as_json_loads_back_as_a_tuple():
+    """`branch_checkpoint.py --ppo min_action_std=[...]` stores a JSON list in the checkpoint."""
+    raw = {**dataclasses.asdict(PPOConfig()), "min_action_std": [0.0, 0.0, 0.3] + [0.0] * 6}
+    ppo = checkpoint.ppo_config_of({"infos": {"ppo": raw}})
+    assert ppo.min_action_std == (0.0, 0.0, 0.3) + (0.0,) * 6
+
+
 @pytest.mark.parametrize(
     "field",
-    [{"gamma": 1.0}, {"gamma": 0.0}, {"action_bound_loss": -0.1}, {"min_action_std": -0.1}],
+    [
+        {"gamma": 1.0},
+        {"gamma": 0.0},
+        {"action_bound_loss": -0.1},
+        {"min_action_std": -0.1},
+        {"min_action_std": (0.3, -0.1)},
+    ],
 )
 def test_ppo_config_refuses_a_discount_outside_0_1_and_a_negative_bounds_loss_or_floor(field):
     with pytest.raises(BadInput, match="must be in"):

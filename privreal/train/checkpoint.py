@@ -97,6 +97,8 @@ def task_config_of(ckpt: dict) -> TaskConfig:
 def ppo_config_of(ckpt: dict) -> PPOConfig:
     raw = dict(ckpt["infos"]["ppo"])
     raw["hidden_dims"] = tuple(raw["hidden_dims"])
+    if isinstance(raw.get("min_action_std"), list):  # a per-action floor, stored as JSON
+        raw["min_action_std"] = tuple(raw["min_action_std"])
     return PPOConfig(**raw)
 
 

@@ -38,14 +38,15 @@ class PPOConfig:
     # the clip (docs/RESULTS.md, sections 19-20); init_std and the bounds loss do not apply.
     # The head's shape differs, so a Gaussian checkpoint cannot resume as a Beta one.
     action_distribution: str = "gaussian"
-    # A floor under every action's std (the env's action units, where 1 is a 2 cm TCP move):
-    # rsl-rl's std_range, which clamps the std the samples and the entropy use, so the
-    # parameter gets no gradient while below it. 0 leaves rsl-rl's 1e-6. A Gaussian's only;
-    # the deterministic policy (play, distill) uses the mean and is not affected.
-    min_action_std: float = 0.0
+    # A floor under the std (the env's action units, where 1 is a 2 cm TCP move): one value
+    # for every action, or one per action (9, in the action's order: e.g. the z move's alone,
+    # (0, 0, 0.3, 0, 0, 0, 0, 0, 0)). The samples and the entropy use max(std, floor), so
+    # the parameter gets no gradient while below it. 0 leaves rsl-rl's 1e-6. A Gaussian's
+    # only; the deterministic policy (play, distill) uses the mean and is not affected.
+    min_action_std: float | tuple[float, ...] = 0.0
 
     def __post_init__(self):
-        if not 0.0 < self.gamma < 1.0 or self.action_bound_loss < 0.0 or self.min_action_std < 0.0:
+        if not 0.0 < self.gamma < 1.0 or self.action_bound_loss < 0.0 or min(self._floors()) < 0.0:
             raise BadInput(
                 f"gamma {self.gamma} must be in (0, 1), action_bound_loss "
                 f"{self.action_bound_loss} and min_action_std {self.min_action_std} >= 0"
@@ -59,10 +60,14 @@ class PPOConfig:
                 "action_bound_loss bounds a Gaussian mean; a beta head is bounded already: "
                 "set it to 0"
             )
-        if self.action_distribution == "beta" and self.min_action_std:
+        if self.action_distribution == "beta" and any(self._floors()):
             raise BadInput(
                 "min_action_std floors a Gaussian's std; a beta head has none: set it to 0"
             )
+
+    def _floors(self) -> tuple[float, ...]:
+        floor = self.min_action_std
+        return floor if isinstance(floor, tuple) else (floor,)
 
     def runner_cfg(self) -> dict:
         """The dict OnPolicyRunner takes."""
@@ -99,12 +104,12 @@ class PPOConfig:
     def _distribution_cfg(self) -> dict:
         if self.action_distribution == "beta":
             return {"class_name": "BetaDistribution", "action_range": (-1.0, 1.0)}
-        gaussian = {"init_std": self.init_std, "std_range": (self.min_action_std, 1e6)}
-        if not self.action_bound_loss:
-            return {"class_name": "GaussianDistribution", **gaussian}
+        if not self.action_bound_loss and not any(self._floors()):
+            return {"class_name": "GaussianDistribution", "init_std": self.init_std}
         return {
             "class_name": "privreal.train.bounded:BoundedGaussian",
-            **gaussian,
+            "init_std": self.init_std,
+            "std_floor": list(self._floors()),
             "bound_loss_coef": self.action_bound_loss,
             "bounded_dims": list(range(6)),
         }
