@@ -2,7 +2,7 @@
 
     python scripts/demo_start_trace.py CHECKPOINT [--demo-steps LO HI] [--own-stage]
         [--episodes 128] [--seed 3]
-        [--hold-steps STEPS --hold-dims D ... [--hold-until-overhang M]]
+        [--hold-steps STEPS --hold-dims D ... [--hold-values V ...] [--hold-until-overhang M]]
 
 Every episode starts at a state of the scripted push-turn-grasp rollouts from control steps
 [LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), or without `--demo-steps` at an ordinary
@@ -26,7 +26,10 @@ has no force, so every box is "above"): which starts the force could have pushed
 `--hold-steps STEPS --hold-dims D ...` is an intervention: over each episode's first STEPS
 steps the policy's actions D (indices into the action: 2 the z move, 3-5 the turns) are
 replaced by 0 (the TCP keeps its height or its orientation, as the script's push does), so
-that whether the hand's rise or its turn is what ends the push can be measured. With
+that whether the hand's rise or its turn is what ends the push can be measured, or by
+`--hold-values V ...` (one per dim, in the action's units: `--hold-dims 1 2 --hold-values 0
+-0.45` lowers the hand 0.9 cm a step in place, as the pivot script does before it touches
+the face), so that whether a motion the policy does not make is what it lacks can be. With
 `--hold-until-overhang M` an episode's hold ends early, once its box overhangs the table's +y
 edge by M (m, the box's yaw ignored; the script pushes to 0.04).
 """
@@ -77,6 +80,7 @@ def trace(
     hold_steps: int = 0,
     hold_dims: tuple[int, ...] = (),
     hold_until_overhang_m: float = np.inf,
+    hold_values: tuple[float, ...] | None = None,
 ) -> dict:
     ckpt = checkpoint.load(path)
     demo = demo_steps is not None
@@ -102,6 +106,9 @@ def trace(
     displacement, first_moves, reflexes = {}, [], []
     edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     holding = np.ones(episodes, dtype=bool)
+    held = np.zeros(len(hold_dims)) if hold_values is None else np.asarray(hold_values)
+    if held.shape != (len(hold_dims),):
+        raise SystemExit(f"--hold-values: {len(held)} values for {len(hold_dims)} --hold-dims")
     fell = np.zeros(episodes, dtype=int)
     touching = [[] for _ in range(episodes)]  # hand geoms on the box, last step above limit
     model = copy.deepcopy(env.model)  # given each env's box size for the contact query
@@ -112,7 +119,7 @@ def trace(
             first_moves.append(action[:, :6].copy())
         holding &= env.object_pos()[:, 1] + env.half_size[:, 1] - edge < hold_until_overhang_m
         if t < hold_steps:
-            action[np.ix_(holding, list(hold_dims))] = 0.0
+            action[np.ix_(holding, list(hold_dims))] = held
         height = env.tcp_pos()[:, 2] - TABLE_TOP_Z
         tilt = env._site_xmat[:, env._tcp_site, 8].copy()  # z of the TCP's z axis (a view)
         result = env.step(action)
@@ -165,6 +172,7 @@ def trace(
         "hold": {
             "steps": hold_steps,
             "dims": list(hold_dims),
+            "values": held.tolist(),
             "until_overhang_m": None if np.isinf(hold_until_overhang_m) else hold_until_overhang_m,
         },
         "success": float(success.mean()),
@@ -241,6 +249,7 @@ def main() -> None:
     parser.add_argument("--hold-steps", type=int, default=0, metavar="STEPS")
     parser.add_argument("--hold-dims", type=int, nargs="+", default=[], metavar="D")
     parser.add_argument("--hold-until-overhang", type=float, default=np.inf, metavar="M")
+    parser.add_argument("--hold-values", type=float, nargs="+", default=None, metavar="V")
     args = parser.parse_args()
     result = trace(
         args.checkpoint,
@@ -251,6 +260,7 @@ def main() -> None:
         args.hold_steps,
         tuple(args.hold_dims),
         args.hold_until_overhang,
+        args.hold_values and tuple(args.hold_values),
     )
     print(json.dumps(result))
 
