@@ -4,11 +4,13 @@
         [--episodes 128] [--seed 3]
         [--hold-steps STEPS --hold-dims D ... [--hold-values V ...] [--hold-until-overhang M]]
 
-Every episode starts at a state of the scripted push-turn-grasp rollouts from control steps
-[LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`), or without `--demo-steps` at an ordinary
-start, and runs to its end, in stage 3 or with `--own-stage` under the checkpoint's curriculum
-state (stage, Delta_R, alpha). Printed as one JSON object: success; the TCP's median
-displacement (x, y, z; cm) and the box's median y travel (cm, + toward the table edge) after 5,
+Every episode starts at a state of the task's scripted rollouts (push-turn-grasp, or the
+pivot-grasp's tip and grasp) from control steps [LO, HI) (`PrivilegeConfig.pregrasp_demo_steps`),
+or without `--demo-steps` at an ordinary start, and runs to its end, in stage 3 or with
+`--own-stage` under the checkpoint's curriculum state (stage, Delta_R, alpha). Printed as one
+JSON object: success; where the starts have the TCP (median, cm: behind the box's -y face,
+above its top; for an upright box not yet turned); the TCP's median displacement (x, y, z;
+cm) and the box's median y travel (cm, + toward the table edge) after 5,
 10, 20 and 30 steps; the mean action of the first 10 steps (x, y, z moves, and the turns about
 x, y, z; before the env's clip to [-1, 1]); the share of episodes ended by the box falling off
 the table (or a diverged simulation); and the episodes the reflex ended, by which contact was
@@ -99,6 +101,8 @@ def trace(
     force_n = np.where(env.force_active(), env.privilege_schedule()[1], 0.0)  # (episodes,) N
     obs, _ = env.observe()
     tcp0, box0 = env.tcp_pos().copy(), env.object_pos().copy()
+    behind_face = box0[:, 1] - env.half_size[:, 1] - tcp0[:, 1]  # (episodes,) m, the -y face
+    above_top = tcp0[:, 2] - box0[:, 2] - env.half_size[:, 2]
     active = np.ones(episodes, dtype=bool)
     success = np.zeros(episodes, dtype=bool)
     table_press, hand_press = np.zeros((2, episodes, 4), dtype=bool)  # the last 4 steps
@@ -169,6 +173,10 @@ def trace(
         "demo_steps": list(demo_steps) if demo else None,
         "stage": [state["stage"], state["delta_r"], state["alpha"]] if own_stage else 3,
         "episodes": episodes,
+        "start_tcp_cm": {
+            "behind_near_face": round(100 * float(np.median(behind_face)), 1),
+            "above_top": round(100 * float(np.median(above_top)), 1),
+        },
         "hold": {
             "steps": hold_steps,
             "dims": list(hold_dims),
