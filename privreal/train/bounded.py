@@ -11,7 +11,7 @@ IsaacGymEnvs trains with it) pulls such a mean back: coef * mean over samples of
 the bounded dimensions of relu(|mean| - bound)^2.
 
 The floor (`PPOConfig.min_action_std`) is one value per action: the samples and the entropy
-use max(std, floor), so a dimension PPO narrows (the pivot policy's z move at 0.0125,
+use max(std, floor), so a dimension PPO narrows (the pivot policy's z move to 0.003,
 docs/RESULTS.md section 38) keeps exploring. rsl-rl's `std_range` has one floor for all.
 """
 
