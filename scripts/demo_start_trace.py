@@ -84,6 +84,9 @@ def trace(
     hold_until_overhang_m: float = np.inf,
     hold_values: tuple[float, ...] | None = None,
 ) -> dict:
+    held = np.zeros(len(hold_dims)) if hold_values is None else np.asarray(hold_values)
+    if held.shape != (len(hold_dims),):
+        raise SystemExit(f"--hold-values: {len(held)} values for {len(hold_dims)} --hold-dims")
     ckpt = checkpoint.load(path)
     demo = demo_steps is not None
     cfg = demo_start_config(checkpoint.task_config_of(ckpt), demo_steps)
@@ -110,9 +113,6 @@ def trace(
     displacement, first_moves, reflexes = {}, [], []
     edge = cfg.scene.table_center_xy[1] + cfg.scene.table_half_xy[1]
     holding = np.ones(episodes, dtype=bool)
-    held = np.zeros(len(hold_dims)) if hold_values is None else np.asarray(hold_values)
-    if held.shape != (len(hold_dims),):
-        raise SystemExit(f"--hold-values: {len(held)} values for {len(hold_dims)} --hold-dims")
     fell = np.zeros(episodes, dtype=int)
     touching = [[] for _ in range(episodes)]  # hand geoms on the box, last step above limit
     model = copy.deepcopy(env.model)  # given each env's box size for the contact query
