@@ -81,15 +81,17 @@ def test_play_json(trained):
     assert "mean_return" in out
 
 
-def test_the_shipped_push_grasp_policy_succeeds_without_privileges():
-    """policies/push_grasp.pt (0.94 over 100 episodes, docs/RESULTS.md section 27) loads and
+@pytest.mark.parametrize("task", ["push-grasp", "pivot-grasp"])
+def test_a_shipped_policy_succeeds_without_privileges(task):
+    """policies/<task>.pt (push-grasp 0.94 over 100 episodes, docs/RESULTS.md section 27;
+    pivot-grasp 0.92, section 39) loads and
     lifts the box without privileges: all 8 of these here; an untrained policy lifts none. The
     bound leaves room for another CPU's rounding to change an episode or two."""
-    shipped = Path(__file__).resolve().parents[1] / "policies" / "push_grasp.pt"
+    shipped = Path(__file__).resolve().parents[1] / "policies" / f"{task.replace('-', '_')}.pt"
     result = run("play", str(shipped), "--episodes", "8", "--seed", "123", "--json")
     assert result.returncode == 0, result.stderr
     out = json.loads(result.stdout)
-    assert out["task"] == "push-grasp" and out["episodes"] == 8
+    assert out["task"] == task and out["episodes"] == 8
     assert out["success_rate"] >= 0.25, out
 
 
