@@ -201,3 +201,40 @@ def test_filter_drops_rollouts_whose_arm_passed_into_the_box_or_pushed_on_the_ta
         "arm_through_object": [1],
         "table_contact": [3],
     }
+
+
+def test_a_closing_on_nothing_is_a_move_and_a_closing_on_the_object_a_grasp():
+    """Pivot-grasp's policy narrows its fingers (here to 1.5 cm each) before it tips the box,
+    with nothing between them, and later closes them on the box (3 cm each). The first is a
+    move to 3 cm, as `Gripper::move` would do it; a grasp would squeeze the fingers shut. Only
+    the second, where both pads held the box (control steps 7-9), is a grasp, and only the
+    arm path after it carries the box's mass."""
+    from privreal.distill.rollout import Rollout
+    from privreal.distill.segment import segment_rollout
+
+    substeps, steps = 2, 10
+    target = np.array([0.04, 0.04, 0.015, 0.015, 0.015, 0.04, 0.04, 0.01, 0.01, 0.01])
+    fingers = np.full((steps * substeps + 1, 2), 0.04)
+    fingers[2 * substeps + 1 : 5 * substeps + 1] = 0.015  # narrowed, touching nothing
+    fingers[7 * substeps + 1 :] = 0.03  # stopped by the 6 cm box
+    rollout = Rollout(
+        index=0,
+        success=True,
+        q=np.zeros((steps * substeps + 1, 7)),
+        fingers=fingers,
+        finger_target=target,
+        tcp=np.zeros((steps, 3)),
+        goal=np.zeros(3),
+        dt_s=0.005,
+        substeps=substeps,
+        randomization={"object_mass_kg": 0.3},
+        max_table_force_n=0.0,
+        min_arm_object_distance_m=0.0,
+        final_object_pos=np.zeros(3),
+        contact_events=[{"kind": "grasp", "first": 7, "last": 9}],
+    )
+    pieces = segment_rollout(rollout, np.zeros(7), grasp_force_n=20.0, finger_speed_mps=0.05)
+    gripper = [(p.action, round(p.width_m, 3), p.force_n) for p in pieces if hasattr(p, "action")]
+    assert gripper == [("move", 0.03, 0.0), ("move", 0.08, 0.0), ("grasp", 0.06, 20.0)]
+    payloads = [p.payload_kg for p in pieces if not hasattr(p, "action")]
+    assert payloads == [0.0, 0.0, 0.0, 0.0, 0.3]
