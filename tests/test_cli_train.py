@@ -84,9 +84,9 @@ def test_play_json(trained):
 @pytest.mark.parametrize("task", ["push-grasp", "pivot-grasp"])
 def test_a_shipped_policy_succeeds_without_privileges(task):
     """policies/<task>.pt (push-grasp 0.94 over 100 episodes, docs/RESULTS.md section 27;
-    pivot-grasp 0.92, section 39) loads and
-    lifts the box without privileges: all 8 of these here; an untrained policy lifts none. The
-    bound leaves room for another CPU's rounding to change an episode or two."""
+    pivot-grasp 0.92, section 39) loads and lifts the box without privileges: all 8 of these
+    here; an untrained policy lifts none. The bound leaves room for another CPU's rounding to
+    change an episode or two."""
     shipped = Path(__file__).resolve().parents[1] / "policies" / f"{task.replace('-', '_')}.pt"
     result = run("play", str(shipped), "--episodes", "8", "--seed", "123", "--json")
     assert result.returncode == 0, result.stderr
