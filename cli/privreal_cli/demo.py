@@ -18,7 +18,11 @@ def register(app: typer.Typer) -> None:
 @command
 def demo(
     policy: Annotated[
-        Path, typer.Option(help="Checkpoint to demonstrate (default: the shipped push-grasp).")
+        Path,
+        typer.Option(
+            help="Checkpoint to demonstrate (default: the shipped push-grasp; the shipped "
+            "pivot-grasp is policies/pivot_grasp.pt)."
+        ),
     ] = SHIPPED_POLICY,
     play_episodes: Annotated[int, typer.Option(help="Episodes played without privileges.")] = 16,
     distill_episodes: Annotated[int, typer.Option(help="Rollouts distilled.")] = 32,
@@ -28,8 +32,9 @@ def demo(
     """The main job on the bundled defaults, in a few minutes on 2 cores.
 
     Plays the policy without privileges (seed 123), distills its rollouts into a trajectory
-    library (OUT/push_grasp.mcap: filtered, retimed, checked, replayed), validates the library
-    from the file alone and exports its most robust trajectory for a Franka (OUT/replay/).
+    library (OUT/<task>.mcap, e.g. push_grasp.mcap: filtered, retimed, checked, replayed),
+    validates the library from the file alone and exports its most robust trajectory for a
+    Franka (OUT/replay/).
     """
     from privreal.distill.pipeline import DistillConfig, distill
     from privreal.errors import BadInput
