@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from privreal.distill.replay import SETTLE_S, _reflex_stopped
+from privreal.distill.replay import SETTLE_S, reflex_stopped
 from privreal.distill.rollout import Rollout, run_rollouts
 from privreal.distill.segment import HALF_OPEN_M
 from privreal.tasks.config import TaskConfig
@@ -65,7 +65,7 @@ def replay_recorded(r: Rollout, cfg: TaskConfig, held: bool) -> bool:
         for t in range(c * r.substeps + 1, (c + 1) * r.substeps + 1):
             env.physics_step(r.q[t][None], np.array([finger]), dq[t][None])
             loads.append(env.contact_load().copy())
-    stopped = _reflex_stopped(np.array(loads), cfg.control)[0]
+    stopped = reflex_stopped(np.array(loads), cfg.control)[0]
     return bool(env.success()[0] and not stopped)
 
 

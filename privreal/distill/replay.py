@@ -93,10 +93,10 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
                 advance(arm, finger)
             for _ in range(int(SETTLE_S / dt)):
                 advance(arm, finger)
-    return float(np.mean(env.success() & ~_reflex_stopped(np.array(loads), cfg.control)))
+    return float(np.mean(env.success() & ~reflex_stopped(np.array(loads), cfg.control)))
 
 
-def _reflex_stopped(loads: np.ndarray, control: ControlConfig) -> np.ndarray:
+def reflex_stopped(loads: np.ndarray, control: ControlConfig) -> np.ndarray:
     """(n,) bool: the median of `loads` (T, n) N over any window of the reflex's length (in
     physics steps, the window starting empty) passed `reflex_force_n`."""
     if control.reflex_force_n is None:
