@@ -129,14 +129,21 @@ def _fraction(worst) -> str:
 def plot_trajectory(traj: Trajectory, limits: RobotLimits, png: Path | str) -> None:
     """Save a PNG: a row per quantity (position, velocity, acceleration, jerk, torque), a
     column per joint, dashed lines at the limits.
-    Arm segments are drawn back to back; dotted lines mark their boundaries."""
+    Arm segments are drawn back to back; dotted lines mark their boundaries, green dash-dotted
+    ones the gripper actions timed within them."""
     from matplotlib.figure import Figure
 
     rows = _plot_rows(traj, limits)
     fig = Figure(figsize=(3.0 * len(limits.joint_names), 2.2 * len(rows)), layout="constrained")
     axes = fig.subplots(len(rows), len(limits.joint_names), sharex=True, squeeze=False)
     t = np.arange(len(rows[0][1])) * CONTROL_DT
-    bounds = np.cumsum([len(s.q) for s in traj.arm_segments])[:-1] * CONTROL_DT
+    starts = np.r_[0, np.cumsum([len(s.q) for s in traj.arm_segments])] * CONTROL_DT
+    bounds = starts[1:-1]
+    timed = [
+        t0 + a.at_s
+        for t0, seg in zip(starts[:-1], traj.arm_segments, strict=True)
+        for a in seg.gripper_actions
+    ]
     for r, (label, value, lower, upper) in enumerate(rows):
         for j, ax in enumerate(axes[r]):
             ax.plot(t, value[:, j], lw=0.8)
@@ -144,6 +151,8 @@ def plot_trajectory(traj: Trajectory, limits: RobotLimits, png: Path | str) -> N
             ax.plot(t, np.broadcast_to(upper, value.shape)[:, j], "r--", lw=0.6)
             for b in bounds:
                 ax.axvline(b, color="0.6", ls=":", lw=0.6)
+            for g in timed:
+                ax.axvline(g, color="tab:green", ls="-.", lw=0.6)
             if r == 0:
                 ax.set_title(limits.joint_names[j], fontsize=9)
             if j == 0:

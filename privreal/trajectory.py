@@ -2,6 +2,10 @@
 
 A real Franka moves its arm and its gripper with separate commands, so a trajectory is an
 ordered list of steps: arm segments (1 kHz joint streams, rest to rest) and gripper actions.
+A gripper action is either a step of its own (the arm at rest) or timed within an arm segment:
+issued at `at_s` into the segment while the arm moves, as a runner does from a second thread
+(libfranka's `Gripper` is its own connection). A policy that narrows its fingers or grasps
+while its arm moves (pivot-grasp tips the box so) needs the second kind.
 """
 
 import dataclasses
@@ -20,13 +24,16 @@ class ArmSegment:
     """One rest-to-rest arm motion sampled on an exact 1 kHz grid.
 
     q, dq, ddq: joint positions, velocities, accelerations, shape (T, 7), rad, rad/s, rad/s^2.
-    Row i is at t = i * 1 ms. payload_kg: mass held in the hand during the segment (kg).
+    Row i is at t = i * 1 ms. payload_kg: mass held in the hand during the segment, or from its
+    timed grasp on (kg; the checks assume it for the whole segment). gripper_actions: actions
+    issued during the motion, in time order, each with its `at_s`.
     """
 
     q: np.ndarray
     dq: np.ndarray
     ddq: np.ndarray
     payload_kg: float = 0.0
+    gripper_actions: list["GripperAction"] = dataclasses.field(default_factory=list)
     type: Literal["arm"] = "arm"
 
     @property
@@ -36,27 +43,37 @@ class ArmSegment:
 
 @dataclasses.dataclass
 class GripperAction:
-    """A Franka Hand command between arm segments.
+    """A Franka Hand command.
 
     action: 'move' (to a width) or 'grasp' (close on an object with a force).
-    width_m: target opening (0 .. 0.08 m); speed_mps: finger speed; force_n: grasp force.
+    width_m: target opening (0 .. 0.08 m); speed_mps: opening speed, m/s; force_n: grasp
+    force, N. at_s: None for a step of its own between arm segments; else the time into its
+    arm segment (s, on the 1 ms grid) at which it is issued.
     """
 
     action: Literal["move", "grasp"]
     width_m: float
     speed_mps: float
     force_n: float = 0.0
+    at_s: float | None = None
     type: Literal["gripper"] = "gripper"
 
     def to_dict(self) -> dict:
-        """The step as written in a library and a plan (this key order)."""
-        return {
+        """The action as written in a library and a plan (this key order; at_s only when
+        timed)."""
+        out = {
             "type": self.type,
             "action": self.action,
             "width_m": self.width_m,
             "speed_mps": self.speed_mps,
             "force_n": self.force_n,
         }
+        return out if self.at_s is None else {**out, "at_s": self.at_s}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "GripperAction":
+        """Inverse of to_dict (KeyError/TypeError on a malformed dict)."""
+        return cls(d["action"], d["width_m"], d["speed_mps"], d["force_n"], d.get("at_s"))
 
 
 Step = ArmSegment | GripperAction

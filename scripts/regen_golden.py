@@ -5,7 +5,9 @@ format, then review the diff of tests/golden/ and commit it. tests/test_export.p
 committed files against what this script produces.
 
 The golden trajectory is analytic (septic rest-to-rest polynomials sampled at 1 kHz), so it
-does not change when the retimer does: two short Panda moves with a grasp between them.
+does not change when the retimer does: two short Panda moves with a grasp between them, the
+fingers narrowing during the first. tests/golden/traj_format1.mcap is the library as format
+version 1 wrote it (no timed gripper actions), kept to show that it still reads.
 """
 
 from pathlib import Path
@@ -57,15 +59,18 @@ def golden_provenance() -> dict:
 
 
 def golden_library() -> Library:
-    """One trajectory: a 0.2 s reach, a grasp, a 0.15 s lift with a 0.3 kg payload, an open."""
+    """One trajectory: a 0.2 s reach narrowing the fingers to 6 cm from 0.1 s on, a grasp,
+    a 0.15 s lift with a 0.3 kg payload, an open."""
     reach = HOME_Q + np.array([0.02, 0.015, -0.02, 0.02, -0.02, 0.03, 0.03])
     lift = reach + np.array([0.0, -0.01, 0.0, 0.01, 0.0, -0.01, 0.0])
+    approach = septic_segment(HOME_Q, reach, 200)
+    approach.gripper_actions = [GripperAction("move", width_m=0.06, speed_mps=0.1, at_s=0.1)]
     traj = Trajectory(
         id="golden_000",
         object_pose=(0.5, 0.0, 0.25),
         start_q=HOME_Q.copy(),
         steps=[
-            septic_segment(HOME_Q, reach, 200),
+            approach,
             GripperAction("grasp", width_m=0.05, speed_mps=0.05, force_n=20.0),
             septic_segment(reach, lift, 150, payload_kg=0.3),
             GripperAction("move", width_m=0.08, speed_mps=0.1),

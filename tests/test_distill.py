@@ -3,6 +3,7 @@ rollouts in MuJoCo, filter, segment, retime, check, replay, MCAP, export, libfra
 
 import copy
 import csv
+import dataclasses
 import json
 import subprocess
 import sys
@@ -17,7 +18,7 @@ from privreal.io.franka_csv import export_franka_csv
 from privreal.io.library import read_library
 from privreal.robot.limits import load_limits
 from privreal.tasks.scripted import cube_config, pick_and_lift
-from privreal.trajectory import ArmSegment, GripperAction
+from privreal.trajectory import ArmSegment
 
 DCFG = DistillConfig(episodes=8, replay_perturbations=2, seed=0)
 
@@ -40,9 +41,11 @@ def test_library_holds_checked_segmented_trajectories(library_path):
     rates = [t.replay_success_rate for t in lib.trajectories]
     assert rates == sorted(rates, reverse=True), "ordered by robustness"
     for traj in lib.trajectories:
-        kinds = [type(s) for s in traj.steps]
-        assert kinds[0] is ArmSegment and GripperAction in kinds
-        grasp = next(s for s in traj.steps if isinstance(s, GripperAction))
+        # A move to the rollout's first pose, then its path with the gripper timed along it.
+        assert [type(s) for s in traj.steps] == [ArmSegment, ArmSegment]
+        actions = traj.steps[1].gripper_actions
+        grasp = next(a for a in actions if a.action == "grasp")
+        assert 0 < grasp.at_s < traj.steps[1].duration_s and traj.checks["gripper"]["ok"]
         # The 5 cm cube, yawed up to 30 deg under fingers that stay square to the robot:
         # from 5 cm (square) to 5 * (cos 30 + sin 30) = 6.8 cm (across the corners).
         assert grasp.action == "grasp" and 0.04 < grasp.width_m < 0.07
@@ -65,6 +68,20 @@ def test_replay_fails_a_trajectory_the_reflex_would_stop(library_path):
     assert replay_trajectory(best, prov, DCFG.replay_perturbations) == best.replay_success_rate
     prov["task_config"]["control"]["reflex_force_n"] = 1.0
     assert replay_trajectory(best, prov, DCFG.replay_perturbations) == 0.0
+
+
+def test_replay_issues_a_timed_grasp_at_its_time(library_path):
+    """The grasp is timed within the arm's path; issued at the path's end instead (the arm
+    has risen without the cube by then), no replay lifts the cube."""
+    lib = read_library(library_path)
+    best = copy.deepcopy(lib.trajectories[0])
+    assert best.replay_success_rate > 0
+    path = best.steps[1]
+    path.gripper_actions = [
+        dataclasses.replace(a, at_s=path.duration_s) if a.action == "grasp" else a
+        for a in path.gripper_actions
+    ]
+    assert replay_trajectory(best, lib.provenance, DCFG.replay_perturbations) == 0.0
 
 
 def test_exported_csv_is_a_libfranka_fixed_point(library_path, tmp_path):
@@ -207,13 +224,15 @@ def test_a_closing_on_nothing_is_a_move_and_a_closing_on_the_object_a_grasp():
     """Pivot-grasp's policy narrows its fingers (here to 1.5 cm each) before it tips the box,
     with nothing between them, and later closes them on the box (3 cm each). The first is a
     move to 3 cm, as `Gripper::move` would do it; a grasp would squeeze the fingers shut. Only
-    the second, where both pads held the box (control steps 7-9), is a grasp, and only the
-    arm path after it carries the box's mass."""
+    the second, where both pads held the box (control steps 7-9), is a grasp, and the
+    rollout's path carries the box's mass. Each action is issued along the path where the
+    commanded opening began to move toward it (the narrowing's ramp begins at control step
+    2, not at its half-open crossing at 3): rows 4, 10 and 14 at 2 physics steps each."""
     from privreal.distill.rollout import Rollout
-    from privreal.distill.segment import segment_rollout
+    from privreal.distill.segment import PathPiece, segment_rollout
 
     substeps, steps = 2, 10
-    target = np.array([0.04, 0.04, 0.015, 0.015, 0.015, 0.04, 0.04, 0.01, 0.01, 0.01])
+    target = np.array([0.04, 0.04, 0.03, 0.015, 0.015, 0.04, 0.04, 0.01, 0.01, 0.01])
     fingers = np.full((steps * substeps + 1, 2), 0.04)
     fingers[2 * substeps + 1 : 5 * substeps + 1] = 0.015  # narrowed, touching nothing
     fingers[7 * substeps + 1 :] = 0.03  # stopped by the 6 cm box
@@ -233,8 +252,10 @@ def test_a_closing_on_nothing_is_a_move_and_a_closing_on_the_object_a_grasp():
         final_object_pos=np.zeros(3),
         contact_events=[{"kind": "grasp", "first": 7, "last": 9}],
     )
-    pieces = segment_rollout(rollout, np.zeros(7), grasp_force_n=20.0, finger_speed_mps=0.05)
-    gripper = [(p.action, round(p.width_m, 3), p.force_n) for p in pieces if hasattr(p, "action")]
-    assert gripper == [("move", 0.03, 0.0), ("move", 0.08, 0.0), ("grasp", 0.06, 20.0)]
-    payloads = [p.payload_kg for p in pieces if not hasattr(p, "action")]
-    assert payloads == [0.0, 0.0, 0.0, 0.0, 0.3]
+    to_first_pose, path = segment_rollout(
+        rollout, np.zeros(7), grasp_force_n=20.0, finger_speed_mps=0.05
+    )
+    assert isinstance(path, PathPiece) and to_first_pose.gripper == []
+    gripper = [(row, a.action, round(a.width_m, 3), a.force_n) for row, a in path.gripper]
+    assert gripper == [(4, "move", 0.03, 0.0), (10, "move", 0.08, 0.0), (14, "grasp", 0.06, 20.0)]
+    assert (to_first_pose.payload_kg, path.payload_kg) == (0.0, 0.3)

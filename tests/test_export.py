@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from libfranka_ref import limit_with
 
+from privreal.check import check_trajectory
 from privreal.errors import BadInput, CheckFailed
 from privreal.io.franka_csv import CSV_HEADER, export_franka_csv
 from privreal.io.library import read_library
@@ -85,6 +86,16 @@ def test_layout(traj, tmp_path):
             "duration_s": 0.202,
             "samples": 203,
             "payload_kg": 0.0,
+            "gripper": [
+                {
+                    "type": "gripper",
+                    "action": "move",
+                    "width_m": 0.06,
+                    "speed_mps": 0.1,
+                    "force_n": 0.0,
+                    "at_s": 0.1,
+                }
+            ],
         },
         {"type": "gripper", "action": "grasp", "width_m": 0.05, "speed_mps": 0.05, "force_n": 20.0},
         {
@@ -93,6 +104,7 @@ def test_layout(traj, tmp_path):
             "duration_s": 0.152,
             "samples": 153,
             "payload_kg": 0.3,
+            "gripper": [],
         },
         {"type": "gripper", "action": "move", "width_m": 0.08, "speed_mps": 0.1, "force_n": 0.0},
     ]
@@ -161,6 +173,42 @@ def test_refuses_steps_that_do_not_chain_at_rest(traj, tmp_path, defect, check):
         export(traj, tmp_path / "out")
     assert f"{check} " in str(info.value)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "defect, worst",
+    [
+        ("wider_than_the_hand", 0.09 / 0.08),
+        ("faster_than_the_hand", 0.2 / 0.1),
+        ("harder_than_the_hand", 80.0 / 70.0),
+        ("after_its_segment", 0.25 / 0.202),
+        ("before_the_one_before", float("inf")),
+        ("timed_outside_a_segment", float("inf")),
+    ],
+)
+def test_refuses_gripper_commands_the_hand_would_reject(traj, tmp_path, defect, worst):
+    """The Franka Hand takes widths 0-8 cm, speeds up to 0.1 m/s and grasp forces up to 70 N
+    (robots/panda.toml); a timed action must fall within its 0.202 s arm segment, in order.
+    The golden approach narrows the fingers at 0.1 s; its grasp (step 1) is a step of its own."""
+    narrow = traj.steps[0].gripper_actions[0]
+    grasp = traj.steps[1]
+    if defect == "wider_than_the_hand":
+        traj.steps[0].gripper_actions[0] = dataclasses.replace(narrow, width_m=0.09)
+    elif defect == "faster_than_the_hand":
+        traj.steps[0].gripper_actions[0] = dataclasses.replace(narrow, speed_mps=0.2)
+    elif defect == "harder_than_the_hand":
+        traj.steps[1] = dataclasses.replace(grasp, force_n=80.0)
+    elif defect == "after_its_segment":
+        traj.steps[0].gripper_actions[0] = dataclasses.replace(narrow, at_s=0.25)
+    elif defect == "before_the_one_before":
+        traj.steps[0].gripper_actions.append(dataclasses.replace(narrow, at_s=0.05))
+    else:
+        traj.steps[1] = dataclasses.replace(grasp, at_s=0.0)
+    with pytest.raises(CheckFailed, match="nothing exported") as info:
+        export(traj, tmp_path / "out")
+    assert "gripper " in str(info.value)
+    assert list(tmp_path.iterdir()) == []
+    assert check_trajectory(traj, PANDA, None)["gripper"]["worst"] == pytest.approx(worst)
 
 
 def test_refuses_a_trajectory_without_arm_motion(traj, tmp_path):

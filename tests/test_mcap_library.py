@@ -32,7 +32,14 @@ def sample_library() -> Library:
     """Three trajectories: the golden one, a variant with odd values, and a lone segment."""
     base = golden.golden_library()
     first = base.trajectories[0]
-    odd_seg = dataclasses.replace(first.steps[0], payload_kg=0.123456789012345678)
+    odd_seg = dataclasses.replace(
+        first.steps[0],
+        payload_kg=0.123456789012345678,
+        gripper_actions=[
+            GripperAction("move", 0.0123, 0.1, at_s=0.0),
+            GripperAction("grasp", 0.031, 0.05, 20.0, at_s=0.201),
+        ],
+    )
     odd_seg.q = odd_seg.q.copy()
     odd_seg.q[5, 2] = -0.0  # signed zero and subnormal must survive bit for bit
     odd_seg.dq = odd_seg.dq.copy()
@@ -81,6 +88,7 @@ def assert_same_library(a: Library, b: Library, bit_exact: bool = True) -> None:
                 assert sa == sb
                 continue
             assert sa.payload_kg == sb.payload_kg
+            assert sa.gripper_actions == sb.gripper_actions
             for name in ("q", "dq", "ddq"):
                 xa, xb = getattr(sa, name), getattr(sb, name)
                 assert xb.dtype == np.float64 and xb.shape == xa.shape
@@ -111,6 +119,16 @@ def test_committed_golden_library_still_reads():
     assert_same_library(
         golden.golden_library(), read_library(ROOT / "tests/golden/traj.mcap"), bit_exact=False
     )
+
+
+def test_a_format_1_library_still_reads():
+    """Format 1 had no gripper actions timed within arm segments; its files read as they
+    were written (tests/golden/traj_format1.mcap: the golden trajectory of that version,
+    whose approach did not narrow the fingers)."""
+    want = golden.golden_library()
+    want.trajectories[0].steps[0].gripper_actions = []
+    got = read_library(ROOT / "tests/golden/traj_format1.mcap")
+    assert_same_library(want, got, bit_exact=False)
 
 
 def test_mcap_reader_with_crc_validation_reads_it(library_file):

@@ -135,6 +135,23 @@ def test_a_recorded_pace_caps_the_stream_where_it_was_slow_and_only_there():
     assert failed_necessary(checks) == set()
 
 
+@pytest.mark.parametrize("paced", [True, False])
+def test_the_stream_passes_each_waypoint_when_it_says(paced):
+    """Joint 1 alone goes 0.2 rad slowly, then 0.6 rad fast, monotonically, with a waypoint
+    repeated at 0.2 rad: the time the stream first reaches each waypoint's angle (a search
+    along the stream, independent of the time map) is the reported time, to 2 ms."""
+    angle = np.r_[np.linspace(0.0, 0.2, 41), 0.2, np.linspace(0.2, 0.8, 61)[1:]]
+    times = np.r_[np.linspace(0.0, 4.0, 41), 4.0, 4.0 + np.linspace(0.0, 1.2, 61)[1:]]
+    wp = HOME_Q + np.outer(angle, [1, 0, 0, 0, 0, 0, 0])
+    res = retime(wp, PANDA, safety=0.5, waypoint_times_s=times if paced else None)
+    travelled = res.segment.q[:, 0] - HOME_Q[0]
+    reached = np.searchsorted(travelled, angle - 1e-9) * 1e-3  # s
+    assert np.abs(res.waypoint_times_s - reached).max() <= 2e-3
+    assert res.waypoint_times_s[41] == res.waypoint_times_s[40]  # the repeat
+    if paced:  # the slow part keeps its recorded 4 s
+        assert res.waypoint_times_s[40] == pytest.approx(4.0, abs=0.05)
+
+
 def test_waypoint_times_must_match_the_waypoints_and_not_go_back():
     wp = random_smooth_path(1, n_waypoints=5)
     with pytest.raises(BadInput, match="waypoint_times_s"):

@@ -13,7 +13,7 @@ from privreal.check import Table, check_trajectory
 from privreal.distill.filter import FilterConfig, filter_rollouts
 from privreal.distill.replay import replay_trajectory
 from privreal.distill.rollout import Policy, Rollout, run_rollouts
-from privreal.distill.segment import PathPiece, segment_rollout
+from privreal.distill.segment import segment_rollout
 from privreal.errors import CheckFailed, RetimeFailed
 from privreal.io.atomic import check_writable_target
 from privreal.io.library import write_library
@@ -153,21 +153,37 @@ def _trajectory(
     pieces = segment_rollout(r, start_q, dcfg.grasp_force_n, cfg.control.finger_speed_mps)
     current = start_q
     for piece in pieces:
-        if isinstance(piece, PathPiece):
-            if len(piece.q) <= 2:  # a move to the rollout's first pose: as fast as allowed
-                waypoints, times = piece.q, None
-            else:
-                waypoints, times = smooth_and_reduce(
-                    piece.q, piece.dt_s, dcfg.smoothing_cutoff_hz, dcfg.reduction_tolerance_rad
-                )
-                times = times if dcfg.keep_pace else None
-            # Start exactly where the previous segment ended (ruckig lands within ~1e-8 rad).
-            waypoints = np.vstack([current, waypoints[1:]])
-            seg = retime(waypoints, retime_limits, dcfg.safety, waypoint_times_s=times).segment
-            current = seg.q[-1]
-            steps.append(ArmSegment(q=seg.q, dq=seg.dq, ddq=seg.ddq, payload_kg=piece.payload_kg))
+        rows = np.array([row for row, _ in piece.gripper], dtype=int)
+        if len(piece.q) <= 2:  # a move to the rollout's first pose: as fast as allowed
+            waypoints, times = piece.q, None
+            at = np.zeros(len(rows), dtype=int)
         else:
-            steps.append(piece)
+            waypoints, times = smooth_and_reduce(
+                piece.q,
+                piece.dt_s,
+                dcfg.smoothing_cutoff_hz,
+                dcfg.reduction_tolerance_rad,
+                keep_rows=rows,
+            )
+            at = np.searchsorted(np.round(times / piece.dt_s).astype(int), rows)
+            times = times if dcfg.keep_pace else None
+        # Start exactly where the previous segment ended (ruckig lands within ~1e-8 rad).
+        waypoints = np.vstack([current, waypoints[1:]])
+        res = retime(waypoints, retime_limits, dcfg.safety, waypoint_times_s=times)
+        current = res.segment.q[-1]
+        actions = [
+            dataclasses.replace(action, at_s=float(res.waypoint_times_s[k]))
+            for k, (_, action) in zip(at, piece.gripper, strict=True)
+        ]
+        steps.append(
+            ArmSegment(
+                q=res.segment.q,
+                dq=res.segment.dq,
+                ddq=res.segment.ddq,
+                payload_kg=piece.payload_kg,
+                gripper_actions=actions,
+            )
+        )
     info = {
         "rollout": r.index,
         "goal": r.goal.tolist(),

@@ -1,11 +1,12 @@
 """Open-loop replay of a distilled trajectory in MuJoCo, nominal and perturbed.
 
 The 1 kHz arm stream (positions and velocities) drives the position actuators, sampled at the
-5 ms physics step;
-gripper actions move the finger targets at the gripper's speed, a grasp squeezing with its
-force. Perturbations of the object: pose +-5 mm / +-2 deg, friction and mass x U(0.9, 1.1).
-The reflex (`ControlConfig.reflex_force_n`) watches every physics step over the same 0.2 s
-window as in training: a replay it would have stopped is not a success.
+5 ms physics step; a gripper action moves the finger targets at the gripper's speed, a grasp
+squeezing with its force: one of its own with the arm at rest, then settling for SETTLE_S; a
+timed one from its `at_s` on, while the arm goes on. Perturbations of the object: pose
++-5 mm / +-2 deg, friction and mass x U(0.9, 1.1). The reflex (`ControlConfig.reflex_force_n`)
+watches every physics step over the same 0.2 s window as in training: a replay it would have
+stopped is not a success.
 """
 
 import hashlib
@@ -15,7 +16,7 @@ import numpy as np
 from privreal.errors import BadInput
 from privreal.tasks.config import ControlConfig, from_dict
 from privreal.tasks.env import BoxEnv
-from privreal.trajectory import ArmSegment, GripperAction, Trajectory
+from privreal.trajectory import CONTROL_DT, ArmSegment, GripperAction, Trajectory
 
 SETTLE_S = 0.3  # hold after each gripper action
 
@@ -65,34 +66,42 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
         half_size=half,
     )
     dt = cfg.scene.timestep_s
-    stride = int(round(dt / 1e-3))
-    finger = np.full(n, 0.04)
+    stride = int(round(dt / CONTROL_DT))
+    finger = np.full(n, 0.04)  # per-finger opening target, m
+    goal, rate = 0.04, 0.0  # where the fingers are going (m) and how fast (m per physics step)
     arm = np.tile(traj.start_q, (n, 1))
     loads = []  # env.contact_load() after every physics step, (n,) N each
 
-    def advance(arm: np.ndarray, finger: np.ndarray, velocity: np.ndarray | None = None) -> None:
+    def command(action: GripperAction) -> None:
+        nonlocal goal, rate
+        goal = action.width_m / 2
+        if action.action == "grasp":
+            goal -= action.force_n / cfg.scene.finger_kp
+        rate = action.speed_mps / 2 * dt
+
+    def advance(velocity: np.ndarray | None = None) -> None:
+        nonlocal finger
+        finger = finger + np.clip(goal - finger, -rate, rate)
         env.physics_step(arm, finger, velocity)
         loads.append(env.contact_load().copy())
 
     for step in traj.steps:
         if isinstance(step, ArmSegment):
+            pending = list(step.gripper_actions)
             for k in range(0, len(step.q), stride):
+                while pending and round(pending[0].at_s / CONTROL_DT) <= k:
+                    command(pending.pop(0))
                 arm = np.tile(step.q[k], (n, 1))
-                advance(arm, finger, np.tile(step.dq[k], (n, 1)))
+                advance(np.tile(step.dq[k], (n, 1)))
+            for action in pending:  # issued at the last row
+                command(action)
             arm = np.tile(step.q[-1], (n, 1))
-            advance(arm, finger)
+            advance()
         elif isinstance(step, GripperAction):
-            target = step.width_m / 2
-            if step.action == "grasp":
-                target -= step.force_n / cfg.scene.finger_kp
-            start = finger.copy()
-            duration = abs(step.width_m / 2 - float(start[0])) / (step.speed_mps / 2)
-            steps = max(1, int(np.ceil(duration / dt)))
-            for k in range(1, steps + 1):
-                finger = start + (target - start) * k / steps
-                advance(arm, finger)
-            for _ in range(int(SETTLE_S / dt)):
-                advance(arm, finger)
+            command(step)
+            moving = int(np.ceil(np.max(np.abs(goal - finger)) / rate)) if rate > 0 else 0
+            for _ in range(moving + int(SETTLE_S / dt)):
+                advance()
     return float(np.mean(env.success() & ~reflex_stopped(np.array(loads), cfg.control)))
 
 

@@ -3,8 +3,13 @@
 Layout of the output folder (see docs of the CLI `privreal export`):
 - plan.json: format, robot, limits used (name and values), control_rate_hz, start_q,
   object_pose, provenance, the fresh check results and the ordered steps
-  {"type": "arm", "csv": "segment_000.csv", "duration_s", "samples", "payload_kg"} and
-  {"type": "gripper", "action": "move"|"grasp", "width_m", "speed_mps", "force_n"}.
+  {"type": "arm", "csv": "segment_000.csv", "duration_s", "samples", "payload_kg", "gripper"}
+  and {"type": "gripper", "action": "move"|"grasp", "width_m", "speed_mps", "force_n"}. A
+  gripper step runs with the arm at rest; an arm step's "gripper" lists the actions to issue
+  while it streams, the same fields plus "at_s" (the stream's time, on its 1 ms grid, at
+  which the runner sends the action from a second thread; libfranka's Gripper is its own
+  connection and its move/grasp block that thread only). Format version 2 added "gripper" to
+  the arm steps: a runner that ignores it would move the arm without its grasp.
 - segment_NNN.csv: header t,q1..q7,dq1..dq7,ddq1..ddq7; t = i * 1 ms written "%.3f"; rad,
   rad/s, rad/s^2 written "%.17g" (round-trips every float64); first and last rows at rest.
 
@@ -30,7 +35,7 @@ from privreal.robot.limits import RobotLimits
 from privreal.trajectory import ARM_DOF, ArmSegment, Trajectory
 
 FORMAT = "privreal-franka-csv"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 CSV_HEADER = ",".join(
     ["t"] + [f"{name}{j}" for name in ("q", "dq", "ddq") for j in range(1, ARM_DOF + 1)]
 )
@@ -121,6 +126,7 @@ def _render(traj: Trajectory, limits: RobotLimits, provenance: dict, checks: dic
                     "duration_s": (len(step.q) - 1) / limits.control_rate_hz,
                     "samples": len(step.q),
                     "payload_kg": step.payload_kg,
+                    "gripper": [a.to_dict() for a in step.gripper_actions],
                 }
             )
         else:

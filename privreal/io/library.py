@@ -1,13 +1,15 @@
 """The trajectory library file (traj.mcap): ROS 2 messages plus privreal metadata.
 
 Layout (every message is CDR, so rosbags' AnyReader and Foxglove read the file as a ROS 2 bag):
-- metadata record "privreal": {"format": "privreal-trajectory-library", "format_version": "1",
+- metadata record "privreal": {"format": "privreal-trajectory-library", "format_version": "2",
   "provenance": JSON (privreal version, checkpoint sha256, seed, randomization, robot, limits,
   table_z_m, table_xy_bounds_m, table_walls_m), "trajectory_ids": JSON list, "crc32"}.
 - one metadata record "privreal/trajectory" per trajectory, in file order: {"id": id,
   "trajectory": JSON} with object_pose, start_q, checks, replay_success_rate, info and the
   ordered steps; a gripper step is stored whole, an arm step as {"type": "arm",
-  "segment": k, "payload_kg": ...} pointing at the k-th message of the arm topic.
+  "segment": k, "payload_kg": ..., "gripper": [the actions timed within it, each with its
+  "at_s"]} pointing at the k-th message of the arm topic. Version 1 (read too) had no
+  "gripper" key: no timed actions.
 - topic /privreal/<id>/arm: one trajectory_msgs/msg/JointTrajectory per arm segment (sequence
   k; joints panda_joint1..7; one point per 1 ms tick with positions, velocities,
   accelerations and time_from_start). log_time and header.stamp are the segment's start on
@@ -49,7 +51,8 @@ from privreal.io.atomic import atomic_path
 from privreal.trajectory import ARM_DOF, ArmSegment, GripperAction, Library, Step, Trajectory
 
 FORMAT = "privreal-trajectory-library"
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"
+READABLE_VERSIONS = ("1", "2")
 JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
 JOINT_NAMES = [f"panda_joint{i}" for i in range(1, ARM_DOF + 1)]
 TICK_NS = 1_000_000  # 1 kHz
@@ -165,7 +168,14 @@ def _trajectory_doc(traj: Trajectory) -> dict:
     steps, k = [], 0
     for step in traj.steps:
         if isinstance(step, ArmSegment):
-            steps.append({"type": "arm", "segment": k, "payload_kg": step.payload_kg})
+            steps.append(
+                {
+                    "type": "arm",
+                    "segment": k,
+                    "payload_kg": step.payload_kg,
+                    "gripper": [a.to_dict() for a in step.gripper_actions],
+                }
+            )
             k += 1
         else:
             steps.append(step.to_dict())
@@ -219,10 +229,10 @@ def read_library(path: Path | str) -> Library:
             f"{path} is not a privreal trajectory library: it has no privreal metadata "
             f"(written by another tool?); {_MAKE_ONE}"
         )
-    if header.get("format_version") != FORMAT_VERSION:
+    if header.get("format_version") not in READABLE_VERSIONS:
         raise BadInput(
             f"{path} is trajectory library format version {header.get('format_version')}; "
-            f"this privreal reads version {FORMAT_VERSION}: upgrade privreal"
+            f"this privreal reads versions {', '.join(READABLE_VERSIONS)}: upgrade privreal"
         )
     try:
         header = _unsealed(next(m for m in metadata if m.name == "privreal"))
@@ -340,16 +350,10 @@ def _trajectory(traj_id: str, doc: dict, segments: dict[str, list[ArmSegment]]) 
         if step["type"] == "arm":
             seg = arm[step["segment"]]
             seg.payload_kg = step["payload_kg"]
+            seg.gripper_actions = [GripperAction.from_dict(a) for a in step.get("gripper", [])]
             steps.append(seg)
         elif step["type"] == "gripper":
-            steps.append(
-                GripperAction(
-                    action=step["action"],
-                    width_m=step["width_m"],
-                    speed_mps=step["speed_mps"],
-                    force_n=step["force_n"],
-                )
-            )
+            steps.append(GripperAction.from_dict(step))
         else:
             raise ValueError(f"{traj_id}: unknown step type {step['type']!r}")
     if [s["segment"] for s in doc["steps"] if s["type"] == "arm"] != list(range(len(arm))):

@@ -30,11 +30,14 @@ TOPPRA_ACCELERATION_SHARE = 0.99
 class RetimeResult:
     """segment: the 1 kHz stream. toppra_duration_s: duration of the toppra profile the chain
     follows (s). path_deviation_rad: max |q - q_toppra| over samples and joints (rad), toppra
-    evaluated at the time each sample's ruckig segment maps to."""
+    evaluated at the time each sample's ruckig segment maps to. waypoint_times_s: (N,) s from
+    the stream's first row, when it passes each input waypoint (the time of the toppra state
+    there, mapped as for the deviation), on the 1 ms grid."""
 
     segment: ArmSegment
     toppra_duration_s: float
     path_deviation_rad: float
+    waypoint_times_s: np.ndarray
 
 
 def dedupe(waypoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -122,6 +125,17 @@ def _deviation(traj, t_end: np.ndarray, durations: np.ndarray, q: np.ndarray) ->
     return float(np.max(np.abs(q - traj(t_ref))))
 
 
+def _stream_times(tau: np.ndarray, t_end: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    """Stream times (s, rounded to 1 ms) of toppra times tau: the inverse of `_deviation`'s map
+    (ruckig segment k runs toppra's time from knot k to knot k + 1, t_end (S,) s, linearly)."""
+    t_knot = np.r_[0.0, t_end]
+    starts = np.r_[0.0, np.cumsum(durations)]
+    i = np.clip(np.searchsorted(t_knot, tau, side="right") - 1, 0, len(durations) - 1)
+    span = t_knot[i + 1] - t_knot[i]
+    frac = np.clip(np.divide(tau - t_knot[i], span, out=np.zeros_like(tau), where=span > 0), 0, 1)
+    return np.round((starts[i] + frac * durations[i]) / CONTROL_DT) * CONTROL_DT
+
+
 def retime(
     waypoints: np.ndarray,
     limits: RobotLimits,
@@ -155,14 +169,17 @@ def retime(
                 f"shape {waypoint_times_s.shape}"
             )
     path_wp, kept = dedupe(waypoints)
+    # Row of path_wp each input waypoint lies at (a repeat at the row it repeats).
+    at_row = np.searchsorted(kept, np.arange(len(waypoints)), side="right") - 1
     times = None if waypoint_times_s is None else waypoint_times_s[kept]
     if len(path_wp) == 1:
         q = np.repeat(waypoints[:1], N_REST + 1, axis=0)
         seg = ArmSegment(q=q, dq=np.zeros_like(q), ddq=np.zeros_like(q))
-        return RetimeResult(segment=seg, toppra_duration_s=0.0, path_deviation_rad=0.0)
+        return RetimeResult(seg, 0.0, 0.0, np.zeros(len(waypoints)))
     if len(path_wp) == 2:
         path_wp = np.vstack([path_wp[0], path_wp.mean(axis=0), path_wp[1]])
         times = None if times is None else np.r_[times[0], times.mean(), times[1]]
+        at_row *= 2
     bounds = _Bounds(limits, safety)
     a_max = safety * (1 - ROUNDING_MARGIN) * limits.ddq_max_effective
     j_max = safety * (1 - ROUNDING_MARGIN) * limits.dddq_max_effective
@@ -186,10 +203,13 @@ def retime(
     q, dq, ddq = sample_chain(chain, CONTROL_DT, N_REST)
     durations = np.array([c.duration for c in chain])
     seg = ArmSegment(q=q, dq=dq, ddq=ddq)
+    s_rows = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path_wp, axis=0), axis=1))]
+    tau = traj.time_at(s_rows[at_row])
     return RetimeResult(
         segment=seg,
         toppra_duration_s=float(traj.duration),
         path_deviation_rad=_deviation(traj, knots.t[ends], durations, q),
+        waypoint_times_s=_stream_times(tau, knots.t[ends], durations),
     )
 
 

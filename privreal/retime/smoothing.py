@@ -22,12 +22,14 @@ def _low_pass(q: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
     return y
 
 
-def _douglas_peucker(q: np.ndarray, tolerance: float) -> np.ndarray:
+def _douglas_peucker(q: np.ndarray, tolerance: float, fixed: np.ndarray) -> np.ndarray:
     """Indices of q (T, 7) to keep so that every dropped row lies within `tolerance` (max-norm,
-    rad) of the joint-space chord between its kept neighbours."""
+    rad) of the joint-space chord between its kept neighbours; the rows `fixed` (and the ends)
+    are always kept."""
     keep = np.zeros(len(q), dtype=bool)
-    keep[[0, -1]] = True
-    stack = [(0, len(q) - 1)]
+    bounds = np.unique(np.r_[0, np.asarray(fixed, dtype=int), len(q) - 1])
+    keep[bounds] = True
+    stack = list(zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True))
     while stack:
         i, k = stack.pop()
         if k - i < 2:
@@ -45,16 +47,21 @@ def _douglas_peucker(q: np.ndarray, tolerance: float) -> np.ndarray:
 
 
 def smooth_and_reduce(
-    q_dense: np.ndarray, dt: float, cutoff_hz: float = 4.0, tolerance_rad: float = 2e-3
+    q_dense: np.ndarray,
+    dt: float,
+    cutoff_hz: float = 4.0,
+    tolerance_rad: float = 2e-3,
+    keep_rows: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints (N, 7) rad from a dense path q_dense (T, 7) rad sampled every dt s, and the
     times (N,) s the dense path passed them (from its first row).
 
     Zero-phase Butterworth low-pass at cutoff_hz (scipy filtfilt; the end rows are kept
     exactly), then Douglas-Peucker reduction: every filtered sample lies within tolerance_rad
-    (max over joints) of the polyline through the returned waypoints.
+    (max over joints) of the polyline through the returned waypoints. keep_rows: indices of
+    q_dense that stay waypoints (their times are then exact multiples of dt).
     """
     q_dense = np.asarray(q_dense, dtype=float)
     smooth = _low_pass(q_dense, dt, cutoff_hz)
-    kept = _douglas_peucker(smooth, tolerance_rad)
+    kept = _douglas_peucker(smooth, tolerance_rad, np.array([] if keep_rows is None else keep_rows))
     return smooth[kept], kept * dt

@@ -6,6 +6,8 @@ import numpy as np
 import toppra
 import toppra.algorithm
 import toppra.constraint
+from toppra.algorithm.algorithm import ParameterizationReturnCode
+from toppra.parametrizer import ParametrizeConstAccel
 
 from privreal.errors import RetimeFailed
 
@@ -27,6 +29,23 @@ def path_through(waypoints: np.ndarray) -> toppra.SplineInterpolator:
     return toppra.SplineInterpolator(s, waypoints, bc_type=bc)
 
 
+class TimedPath(ParametrizeConstAccel):
+    """toppra's constant-acceleration trajectory (callable as traj(t, order)), which also
+    says when it reaches a path position."""
+
+    def __init__(self, path, gridpoints: np.ndarray, velocities: np.ndarray):
+        super().__init__(path, gridpoints, velocities)
+        self._grid_s = np.asarray(gridpoints, dtype=float)
+        v = np.asarray(velocities, dtype=float)
+        # Constant acceleration between gridpoints: dt = 2 ds / (v_i + v_i+1).
+        self._grid_t = np.r_[0.0, np.cumsum(2 * np.diff(self._grid_s) / (v[:-1] + v[1:]))]
+
+    def time_at(self, s: np.ndarray) -> np.ndarray:
+        """Times (s) at which the trajectory passes path positions s (rad of joint distance),
+        linear between gridpoints."""
+        return np.interp(s, self._grid_s, self._grid_t)
+
+
 def time_optimal(
     path: toppra.SplineInterpolator,
     velocity_bounds: VelocityBounds | np.ndarray,
@@ -41,7 +60,7 @@ def time_optimal(
     of toppra stages. path_speed_cap: s -> the largest path speed ds/dt (rad/s of joint
     distance) allowed at s, as the joint bounds |dq/ds| * cap (None: no cap). Uses
     ParametrizeConstAccel so the acceleration between gridpoints is the one toppra planned.
-    Returns a toppra trajectory callable as traj(t, order).
+    Returns a TimedPath.
     """
     if callable(velocity_bounds):
         robot = velocity_bounds
@@ -64,7 +83,8 @@ def time_optimal(
     algo = toppra.algorithm.TOPPRA(
         [vel, acc], path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
     )
-    traj = algo.compute_trajectory(0.0, 0.0)
-    if traj is None:
+    algo.compute_parameterization(0.0, 0.0)
+    data = algo.problem_data
+    if data.return_code != ParameterizationReturnCode.Ok:
         raise RetimeFailed("toppra found no time parametrization; check the waypoints and limits")
-    return traj
+    return TimedPath(path, data.gridpoints, data.sd_vec)
