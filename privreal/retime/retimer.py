@@ -133,7 +133,8 @@ def _stream_times(tau: np.ndarray, t_end: np.ndarray, durations: np.ndarray) -> 
     i = np.clip(np.searchsorted(t_knot, tau, side="right") - 1, 0, len(durations) - 1)
     span = t_knot[i + 1] - t_knot[i]
     frac = np.clip(np.divide(tau - t_knot[i], span, out=np.zeros_like(tau), where=span > 0), 0, 1)
-    return np.round((starts[i] + frac * durations[i]) / CONTROL_DT) * CONTROL_DT
+    ticks = np.round((starts[i] + frac * durations[i]) / CONTROL_DT)
+    return ticks / round(1 / CONTROL_DT)  # 3.772, not 3.7720000000000002
 
 
 def retime(
