@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from privreal.distill.replay import SETTLE_S, reflex_stopped
+from privreal.distill.pipeline import DistillConfig
+from privreal.distill.replay import SETTLE_S, finger_command, reflex_stopped
 from privreal.distill.rollout import Rollout, run_rollouts
 from privreal.distill.segment import segment_rollout
 from privreal.tasks.config import TaskConfig
@@ -46,7 +47,8 @@ def replay_recorded(r: Rollout, cfg: TaskConfig, mode: str) -> bool:
         half_size=np.asarray(drawn["object_half_size_m"])[None],
     )
     dq = np.gradient(r.q, r.dt_s, axis=0)  # (T, 7) rad/s
-    path = segment_rollout(r, r.q[0], 20.0, cfg.control.finger_speed_mps)[1]
+    grasp_force_n = DistillConfig().grasp_force_n
+    path = segment_rollout(r, r.q[0], grasp_force_n, cfg.control.finger_speed_mps)[1]
     actions = dict(path.gripper)  # row -> action (rows are distinct: one per control step)
     finger = goal = float(r.finger_target[0])
     rate = 0.0  # m per physics step
@@ -55,8 +57,7 @@ def replay_recorded(r: Rollout, cfg: TaskConfig, mode: str) -> bool:
     for t in range(1, len(r.q)):
         action = actions.get(t - 1)
         if mode != "as_recorded" and action is not None:
-            goal = action.width_m / 2 - (action.force_n / cfg.scene.finger_kp)
-            rate = action.speed_mps / 2 * r.dt_s
+            goal, rate = finger_command(action, cfg.scene.finger_kp, r.dt_s)
             grasp_or_release = action.action == "grasp" or holding
             holding = action.action == "grasp"
             if mode == "held_at_gripper_events" or (mode == "held_at_grasps" and grasp_or_release):

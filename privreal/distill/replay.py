@@ -74,10 +74,7 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
 
     def command(action: GripperAction) -> None:
         nonlocal goal, rate
-        goal = action.width_m / 2
-        if action.action == "grasp":
-            goal -= action.force_n / cfg.scene.finger_kp
-        rate = action.speed_mps / 2 * dt
+        goal, rate = finger_command(action, cfg.scene.finger_kp, dt)
 
     def advance(velocity: np.ndarray | None = None) -> None:
         nonlocal finger
@@ -103,6 +100,15 @@ def replay_trajectory(traj: Trajectory, provenance: dict, perturbations: int = 8
             for _ in range(moving + int(SETTLE_S / dt)):
                 advance()
     return float(np.mean(env.success() & ~reflex_stopped(np.array(loads), cfg.control)))
+
+
+def finger_command(action: GripperAction, finger_kp: float, dt: float) -> tuple[float, float]:
+    """Where `action` drives each finger's opening target (m; a grasp squeezes past its width
+    by force / finger_kp, finger_kp in N/m) and how fast (m per physics step of dt s)."""
+    goal = action.width_m / 2
+    if action.action == "grasp":
+        goal -= action.force_n / finger_kp
+    return goal, action.speed_mps / 2 * dt
 
 
 def reflex_stopped(loads: np.ndarray, control: ControlConfig) -> np.ndarray:
