@@ -9,6 +9,7 @@ and handeye.yaml, and prints each result's error against the truth.
     python scripts/make_calibration_example.py
 """
 
+import argparse
 import json
 
 import cv2
@@ -87,4 +88,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     main()

@@ -10,6 +10,7 @@ fingers narrowing during the first. tests/golden/traj_format1.mcap is the librar
 version 1 wrote it (no timed gripper actions), kept to show that it still reads.
 """
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -91,5 +92,6 @@ def regenerate(out_dir: Path) -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     regenerate(GOLDEN_DIR)
     print(f"wrote {GOLDEN_DIR}")
