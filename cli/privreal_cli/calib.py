@@ -229,8 +229,10 @@ def locate(
     gripper_pose: GripperPoseOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """The box's pose on the table (x, y, yaw in the robot base frame) from the marker on its
-    top face, intersected with the plane z = table-z + marker-height-m."""
+    """Locate the box on the table: x, y, yaw in the robot base frame.
+
+    The marker on the box's top face is intersected with the plane z = table-z +
+    marker-height-m."""
     box = _locate(
         image,
         camera,
@@ -313,7 +315,8 @@ def select(
     ] = 0.1,
     json_out: JsonOpt = False,
 ) -> None:
-    """The most robust trajectory whose initial box pose is close to the measured one.
+    """Pick the most robust trajectory whose initial box pose is close to the measured one.
+
     Exit 1 when none is close enough, with the `privreal distill` command that makes one."""
     from privreal.calib.select import distill_command, select_trajectory
     from privreal.io.library import read_library
