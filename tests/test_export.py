@@ -184,12 +184,15 @@ def test_refuses_steps_that_do_not_chain_at_rest(traj, tmp_path, defect, check):
         ("after_its_segment", 0.25 / 0.202),
         ("before_the_one_before", float("inf")),
         ("timed_outside_a_segment", float("inf")),
+        ("while_the_one_before_runs", 0.2 / 0.05),
     ],
 )
 def test_refuses_gripper_commands_the_hand_would_reject(traj, tmp_path, defect, worst):
     """The Franka Hand takes widths 0-8 cm, speeds up to 0.1 m/s and grasp forces up to 70 N
-    (robots/panda.toml); a timed action must fall within its 0.202 s arm segment, in order.
-    The golden approach narrows the fingers at 0.1 s; its grasp (step 1) is a step of its own."""
+    (robots/panda.toml); a timed action must fall within its 0.202 s arm segment, in order,
+    once the one before it has finished. The golden approach narrows the fingers from 8 to
+    6 cm at 0.1 m/s from 0.1 s on, until 0.3 s: its grasp (step 1), a step of its own, waits
+    for it with the arm at rest and passes, while a timed action at 0.15 s would be late."""
     narrow = traj.steps[0].gripper_actions[0]
     grasp = traj.steps[1]
     if defect == "wider_than_the_hand":
@@ -202,6 +205,9 @@ def test_refuses_gripper_commands_the_hand_would_reject(traj, tmp_path, defect, 
         traj.steps[0].gripper_actions[0] = dataclasses.replace(narrow, at_s=0.25)
     elif defect == "before_the_one_before":
         traj.steps[0].gripper_actions.append(dataclasses.replace(narrow, at_s=0.05))
+    elif defect == "while_the_one_before_runs":
+        later = dataclasses.replace(narrow, width_m=0.07, at_s=0.15)
+        traj.steps[0].gripper_actions.append(later)
     else:
         traj.steps[1] = dataclasses.replace(grasp, at_s=0.0)
     with pytest.raises(CheckFailed, match="nothing exported") as info:

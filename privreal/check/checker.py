@@ -82,13 +82,23 @@ def check_trajectory(traj: Trajectory, limits: RobotLimits, table: Table | None)
 def gripper_check(traj: Trajectory, limits: RobotLimits) -> dict:
     """Every gripper action within the hand's limits (width 0 .. max_width_m, speed up to
     max_speed_mps and above 0, force 0 .. max_force_n), and every timed one issued within its
-    arm segment, after the one before it (at_s 0 .. duration_s, non-decreasing); a gripper
-    step of its own has no at_s. worst: the largest fraction of a limit used (a width, speed,
-    force or time outside its range: infinite). at.segment: the arm segment the action is in
-    or follows (-1: before the first); at.sample: its row (timed actions)."""
+    arm segment (at_s 0 .. duration_s), after the one before it, and once the one before it
+    has finished; a gripper step of its own has no at_s.
+
+    libfranka's `Gripper::move` and `grasp` block until the fingers arrive, so a runner
+    cannot send a timed action while the previous one still runs: it would be late, and the
+    arm would move on without it. An action takes |width change| / speed (the hand starts at
+    its widest, as the replay's does); a step of its own waits for the gripper to be free,
+    with the arm at rest, so only a timed action can be late. worst: the largest fraction of a
+    limit used, or of the time to the next timed action the one before it takes (a width,
+    speed, force or time out of range: infinite). at.segment: the arm segment the action is
+    in or follows (-1: before the first); at.sample: its row (timed actions)."""
     hand = limits.gripper
     worst, where = 0.0, (-1, None)
     segment = -1
+    clock = 0.0  # s: when the current step starts, on the runner's clock
+    width = hand["max_width_m"]  # m: where the previous action leaves the fingers
+    busy_from, busy_until = 0.0, 0.0  # s: the previous action's start and finish
     for step in traj.steps:
         if isinstance(step, ArmSegment):
             segment += 1
@@ -96,17 +106,37 @@ def gripper_check(traj: Trajectory, limits: RobotLimits) -> dict:
             for action in step.gripper_actions:
                 at = action.at_s if action.at_s is not None else -1.0
                 timing = at / max(step.duration_s, CONTROL_DT) if at >= previous else np.inf
-                ratio = max(_action_ratio(action, hand), timing)
+                start = clock + at
+                busy = _busy_fraction(busy_from, busy_until, start)
+                ratio = max(_action_ratio(action, hand), timing, busy)
                 if not ratio <= worst:  # NaN too
                     worst, where = ratio, (segment, int(round(at / CONTROL_DT)))
                 previous = max(previous, at)
+                busy_from, busy_until = start, start + _duration_s(action, width)
+                width = action.width_m
+            clock += step.duration_s
         else:
             ratio = _action_ratio(step, hand) if step.at_s is None else np.inf
             if not ratio <= worst:
                 worst, where = ratio, (segment, None)
+            busy_from = max(clock, busy_until)
+            busy_until = clock = busy_from + _duration_s(step, width)
+            width = step.width_m
     limit = {k: hand[k] for k in ("max_width_m", "max_speed_mps", "max_force_n")}
     worst = float(worst) if worst == worst else np.inf  # NaN: as bad as it gets
     return result(worst, limit, where[0], where[1], None, necessary=True)
+
+
+def _duration_s(action: GripperAction, width_m: float) -> float:
+    """How long `action` keeps the gripper busy from an opening of width_m (s)."""
+    return abs(action.width_m - width_m) / action.speed_mps if action.speed_mps > 0 else np.inf
+
+
+def _busy_fraction(busy_from: float, busy_until: float, start: float) -> float:
+    """Fraction of the time from the previous action's start to `start` (s) that it takes."""
+    if busy_until <= busy_from:
+        return 0.0
+    return (busy_until - busy_from) / (start - busy_from) if start > busy_from else np.inf
 
 
 def _action_ratio(action: GripperAction, hand: dict[str, float]) -> float:

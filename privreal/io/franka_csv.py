@@ -5,10 +5,12 @@ Layout of the output folder (see docs of the CLI `privreal export`):
   object_pose, provenance, the fresh check results and the ordered steps
   {"type": "arm", "csv": "segment_000.csv", "duration_s", "samples", "payload_kg", "gripper"}
   and {"type": "gripper", "action": "move"|"grasp", "width_m", "speed_mps", "force_n"}. A
-  gripper step runs with the arm at rest; an arm step's "gripper" lists the actions to issue
-  while it streams, the same fields plus "at_s" (the stream's time, on its 1 ms grid, at
-  which the runner sends the action from a second thread; libfranka's Gripper is its own
-  connection and its move/grasp block that thread only). Format version 2 added "gripper" to
+  gripper step runs with the arm at rest, once the gripper is free; an arm step's "gripper"
+  lists the actions to issue while it streams, the same fields plus "at_s" (the stream's
+  time, on its 1 ms grid, at which the runner sends the action from a second thread;
+  libfranka's Gripper is its own connection and its move/grasp block that thread only, and
+  the gripper check guarantees the previous action has finished by then at its speed, from
+  the hand's widest at the start). Format version 2 added "gripper" to
   the arm steps: a runner that ignores it would move the arm without its grasp.
 - segment_NNN.csv: header t,q1..q7,dq1..dq7,ddq1..ddq7; t = i * 1 ms written "%.3f"; rad,
   rad/s, rad/s^2 written "%.17g" (round-trips every float64); first and last rows at rest.
