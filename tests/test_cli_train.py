@@ -22,7 +22,7 @@ def assert_bad_input(result: subprocess.CompletedProcess) -> None:
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    assert "Traceback" not in result.stderr
+    assert "Traceback" not in result.stderr and ".;" not in result.stderr
 
 
 @pytest.fixture(scope="module")
@@ -121,6 +121,20 @@ def test_checkpoint_rebuilds_the_same_env(trained):
 def test_bad_input_is_one_line_exit_2(args, tmp_path):
     result = run(*args)
     assert_bad_input(result)
+
+
+@pytest.mark.parametrize(
+    "args, command",
+    [
+        (["export", "--format", "franka-csv"], "privreal export"),  # a missing argument
+        (["validate", "traj.mcap", "--colour"], "privreal validate"),  # an unknown option
+        (["calibrate", "intrinsics", "--bogus"], "privreal calibrate intrinsics"),
+    ],
+)
+def test_usage_errors_point_at_the_commands_help(args, command):
+    result = run(*args)
+    assert_bad_input(result)
+    assert result.stderr.strip().endswith(f"; see `{command} --help`"), result.stderr
 
 
 def test_a_beta_head_trains_plays_and_keeps_its_actions_inside_the_clip(tmp_path, trained):

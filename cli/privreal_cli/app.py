@@ -31,12 +31,11 @@ def main() -> None:
     except ClickException as exc:
         if not exc.format_message():  # no arguments: the help was printed
             sys.exit(exc.exit_code)
-        words = []
-        for arg in sys.argv[1:3]:  # the command and a sub-command, up to the first option
-            if arg.startswith("-"):
-                break
-            words.append(arg)
-        hint = f"; see `{' '.join(['privreal', *words][:3])} --help`"
-        typer.echo(f"error: {exc.format_message()}{hint}", err=True)
+        words, ctx = [], getattr(exc, "ctx", None)  # a usage error knows its (sub)command
+        while ctx is not None and ctx.parent is not None:
+            words.insert(0, ctx.info_name)
+            ctx = ctx.parent
+        hint = f"; see `{' '.join(['privreal', *words])} --help`"
+        typer.echo(f"error: {exc.format_message().rstrip('.')}{hint}", err=True)
         sys.exit(exc.exit_code)
     sys.exit(code if isinstance(code, int) else 0)
