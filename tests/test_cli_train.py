@@ -268,6 +268,8 @@ def test_distill_bad_inputs(trained, tmp_path):
     ckpt = str(trained / "checkpoint.pt")
     assert_bad_input(run("distill", ckpt, "--out", "/proc/nope/traj.mcap"))
     assert_bad_input(run("distill", ckpt, "--object-pose", "0.5,0"))
+    assert_bad_input(run("distill", ckpt, "--pose-spread", "0.01"))
+    assert_bad_input(run("distill", ckpt, "--pose-spread", "-0.01,0.1"))
     assert_bad_input(run("distill", ckpt, "--robot", "ur5"))
     assert_bad_input(run("distill", ckpt, "--randomize", "wild"))
 

@@ -368,7 +368,7 @@ def select(
         "max_yaw_deg": max_yaw_deg,
     }
     if sel.chosen is None:
-        cmd = distill_command(lib, pose)
+        cmd = distill_command(lib, pose, max_distance_m, max_yaw_deg)
         if json_out:
             emit_json(dict(report, distill_command=cmd))
         near = sel.nearest

@@ -42,6 +42,13 @@ def distill(
         str | None,
         typer.Option(help="x,y,yaw (m, m, rad): centre the object-pose randomization here."),
     ] = None,
+    pose_spread: Annotated[
+        str | None,
+        typer.Option(
+            help="xy,yaw (m, rad): half-widths of the object-pose randomization around its "
+            "centre (default 0.08,0.5236; strong doubles them, none turns them off)."
+        ),
+    ] = None,
     robot: Annotated[str, typer.Option(help="Target robot: panda or fr3.")] = "panda",
     randomize: Annotated[str, typer.Option(help="Randomization: none, default, strong.")] = (
         "default"
@@ -77,6 +84,11 @@ def distill(
         rnd = dataclasses.replace(
             rnd, object_pose_center=tuple(parse_floats(object_pose, 3, "--object-pose"))
         )
+    if pose_spread is not None:
+        xy_m, yaw_rad = parse_floats(pose_spread, 2, "--pose-spread")
+        if xy_m < 0 or yaw_rad < 0:
+            raise BadInput(f"--pose-spread must be non-negative half-widths, got {pose_spread}")
+        rnd = dataclasses.replace(rnd, object_xy_m=xy_m, object_yaw_rad=yaw_rad)
     cfg = cfg.replace(randomization=rnd)
     summary = run_distill(
         ckpt_io.policy_from_checkpoint(ckpt),

@@ -73,12 +73,22 @@ def select_trajectory(
     return Selection(chosen, nearest, len(close))
 
 
-def distill_command(library: Library, pose: tuple[float, float, float]) -> str:
+def distill_command(
+    library: Library,
+    pose: tuple[float, float, float],
+    max_distance_m: float = 0.02,
+    max_yaw_deg: float = 10.0,
+) -> str:
     """The `privreal distill` command line that makes trajectories for `pose`, from the
-    library's provenance (its checkpoint and robot) where recorded."""
+    library's provenance (its checkpoint and robot) where recorded.
+
+    Its pose randomization spans half of the selection's tolerances around `pose` (x and y
+    each within max_distance_m / 2, so at most 0.71 max_distance_m away; yaw within
+    max_yaw_deg / 2), so every trajectory it writes is close enough to be selected."""
     checkpoint = library.provenance.get("checkpoint", "CHECKPOINT")
     robot = library.provenance.get("robot", "panda")
     x, y, yaw = (f"{v:.4f}" for v in pose)
+    spread = f"{max_distance_m / 2:.4f},{math.radians(max_yaw_deg) / 2:.4f}"
     out = f"traj_{x}_{y}_{yaw}.mcap".replace("-", "m")
     return shlex.join(
         [
@@ -87,6 +97,8 @@ def distill_command(library: Library, pose: tuple[float, float, float]) -> str:
             str(checkpoint),
             "--object-pose",
             f"{x},{y},{yaw}",
+            "--pose-spread",
+            spread,
             "--robot",
             str(robot),
             "--out",
