@@ -57,8 +57,9 @@ def test_nothing_close_enough_gives_none_and_a_distill_command():
     assert sel.chosen is None and sel.candidates == 0
     assert sel.nearest is not None
     assert distill_command(LIBRARY, pose) == (
-        "privreal distill runs/push/checkpoint.pt --object-pose 0.3000,-0.2500,-0.5000 "
-        "--pose-spread 0.0100,0.0873 --robot fr3 --out traj_0.3000_m0.2500_m0.5000.mcap"
+        "privreal distill runs/push/checkpoint.pt --episodes 32 "
+        "--object-pose 0.3000,-0.2500,-0.5000 --pose-spread 0.0100,0.0873 --robot fr3 "
+        "--out traj_0.3000_m0.2500_m0.5000.mcap"
     )
 
 

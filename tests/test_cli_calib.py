@@ -159,9 +159,8 @@ def test_select_end_to_end(tmp_path):
     plain = privreal("select", lib, "--object-pose", "0.1,0.3,0")
     assert plain.returncode == 1 and plain.stdout == ""
     assert_one_line_error(plain.stderr)
-    assert "privreal distill runs/push/checkpoint.pt --object-pose 0.1000,0.3000,0.0000" in (
-        plain.stderr
-    )
+    command = "privreal distill runs/push/checkpoint.pt --episodes 32 --object-pose 0.1000,0.3000,0"
+    assert command in plain.stderr
     far = privreal("select", lib, "--object-pose", "0.1,0.3,0", "--json")
     assert far.returncode == 1
     report = json.loads(far.stdout)

@@ -51,7 +51,7 @@ def test_a_shipped_library_comes_from_the_shipped_policy_validates_and_exports(n
 
 def test_the_distill_that_select_suggests_makes_trajectories_it_then_selects(tmp_path):
     """The calibration example's box (0.52 m, -0.06 m, 0.35 rad) has no close trajectory in
-    the shipped push library; the command select prints, run as printed (4 episodes), writes
+    the shipped push library; the command select prints, run as printed but for 4 episodes, writes
     trajectories that all start close enough, and select picks one of them."""
     shipped = REPO_ROOT / "trajectories" / "push_grasp.mcap"
     far = privreal("select", shipped, *LOCATE, "--json")
@@ -60,7 +60,8 @@ def test_the_distill_that_select_suggests_makes_trajectories_it_then_selects(tmp
     assert words[:3] == ["privreal", "distill", "policies/push_grasp.pt"]
     near = tmp_path / "near.mcap"
     words[words.index("--out") + 1] = str(near)
-    made = privreal(*words[1:], "--episodes", 4, "--json")
+    words[words.index("--episodes") + 1] = "4"
+    made = privreal(*words[1:], "--json")
     assert made.returncode == 0, made.stderr
     written = json.loads(made.stdout)["trajectories"]
     assert written >= 1

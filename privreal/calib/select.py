@@ -84,7 +84,9 @@ def distill_command(
 
     Its pose randomization spans half of the selection's tolerances around `pose` (x and y
     each within max_distance_m / 2, so at most 0.71 max_distance_m away; yaw within
-    max_yaw_deg / 2), so every trajectory it writes is close enough to be selected."""
+    max_yaw_deg / 2), so every trajectory it writes is close enough to be selected. Its 32
+    rollouts (the demo's; distill's default is 256) fill most of the library's 16 places in
+    a tenth of the time."""
     checkpoint = library.provenance.get("checkpoint", "CHECKPOINT")
     robot = library.provenance.get("robot", "panda")
     x, y, yaw = (f"{v:.4f}" for v in pose)
@@ -95,6 +97,8 @@ def distill_command(
             "privreal",
             "distill",
             str(checkpoint),
+            "--episodes",
+            "32",
             "--object-pose",
             f"{x},{y},{yaw}",
             "--pose-spread",
