@@ -9,6 +9,7 @@ while its arm moves (pivot-grasp tips the box so) needs the second kind.
 """
 
 import dataclasses
+import math
 from typing import Literal
 
 import numpy as np
@@ -17,6 +18,12 @@ from privreal.errors import BadInput
 
 ARM_DOF = 7
 CONTROL_DT = 1e-3  # s, the Franka's command period
+
+
+def fold_box_yaw(yaw_rad: float) -> float:
+    """The box's yaw in [-pi/2, pi/2), rad: a cuboid lying on the table is the same after a
+    half turn about the vertical, so a pose and its half-turned twin are one pose."""
+    return (yaw_rad + math.pi / 2) % math.pi - math.pi / 2
 
 
 @dataclasses.dataclass

@@ -41,6 +41,18 @@ def test_yaw_threshold_excludes_and_wraps():
     assert sel.chosen is not None and math.isclose(sel.chosen.yaw_deg, -2.0)
 
 
+def test_a_half_turned_box_is_the_same_box():
+    """A cuboid is the same after a half turn: a box measured at 183 deg (a marker read the
+    other way round) matches a trajectory distilled at 2 deg, 1 deg off."""
+    lib = Library([traj("a", (0.5, 0.0, math.radians(2)), 0.9)], {})
+    sel = select_trajectory(lib, (0.5, 0.0, math.radians(183)))
+    assert sel.chosen is not None and math.isclose(sel.chosen.yaw_deg, -1.0)
+    across = select_trajectory(lib, (0.5, 0.0, math.radians(92)))  # a quarter turn is not
+    assert across.chosen is None and math.isclose(across.nearest.yaw_deg, -90.0)
+    command = distill_command(lib, (0.5, 0.0, math.pi - 0.5))
+    assert "--object-pose 0.5000,0.0000,-0.5000 " in command
+
+
 def test_unreplayed_ranks_below_measured_rates():
     lib = Library([traj("none", (0.5, 0, 0), None), traj("low", (0.51, 0, 0), 0.1)], {})
     assert select_trajectory(lib, (0.5, 0.0, 0.0)).chosen.trajectory.id == "low"

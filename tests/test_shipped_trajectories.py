@@ -3,6 +3,7 @@ check of today's code, export, and hand off to the calibration example's box pos
 
 import hashlib
 import json
+import math
 import shlex
 import subprocess
 import sys
@@ -51,8 +52,9 @@ def test_a_shipped_library_comes_from_the_shipped_policy_validates_and_exports(n
 
 def test_the_distill_that_select_suggests_makes_trajectories_it_then_selects(tmp_path):
     """The calibration example's box (0.52 m, -0.06 m, 0.35 rad) has no close trajectory in
-    the shipped push library; the command select prints, run as printed but for 4 episodes, writes
-    trajectories that all start close enough, and select picks one of them."""
+    the shipped push library; the command select prints, run as printed but for 4 episodes
+    and with the box's yaw given a half turn (the same box), writes trajectories that all
+    start close enough, and select picks one of them."""
     shipped = REPO_ROOT / "trajectories" / "push_grasp.mcap"
     far = privreal("select", shipped, *LOCATE, "--json")
     assert far.returncode == 1, far.stderr
@@ -61,8 +63,12 @@ def test_the_distill_that_select_suggests_makes_trajectories_it_then_selects(tmp
     near = tmp_path / "near.mcap"
     words[words.index("--out") + 1] = str(near)
     words[words.index("--episodes") + 1] = "4"
+    x, y, yaw = map(float, words[words.index("--object-pose") + 1].split(","))
+    words[words.index("--object-pose") + 1] = f"{x},{y},{yaw + math.pi}"
     made = privreal(*words[1:], "--json")
     assert made.returncode == 0, made.stderr
+    centre = read_library(near).provenance["randomization"]["object_pose_center"]
+    assert math.isclose(centre[2], yaw, abs_tol=1e-9)  # folded back by distill
     written = json.loads(made.stdout)["trajectories"]
     assert written >= 1
     chosen = privreal("select", near, *LOCATE, "--json")

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from privreal.errors import BadInput
-from privreal_cli.common import command, emit_json, log
+from privreal_cli.common import command, emit_json, log, parse_floats
 
 EXPORT_FORMATS = ("franka-csv",)
 
@@ -40,7 +40,10 @@ def distill(
     out: Annotated[Path, typer.Option(help="Trajectory library to write.")] = Path("traj.mcap"),
     object_pose: Annotated[
         str | None,
-        typer.Option(help="x,y,yaw (m, m, rad): centre the object-pose randomization here."),
+        typer.Option(
+            help="x,y,yaw (m, m, rad): centre the object-pose randomization here (the yaw "
+            "folded into [-pi/2, pi/2): the box is the same after a half turn)."
+        ),
     ] = None,
     pose_spread: Annotated[
         str | None,
@@ -69,7 +72,7 @@ def distill(
     from privreal.robot.limits import load_limits
     from privreal.tasks.config import RANDOMIZATION_LEVELS
     from privreal.train import checkpoint as ckpt_io
-    from privreal_cli.common import parse_floats
+    from privreal.trajectory import fold_box_yaw
 
     if episodes <= 0:
         raise BadInput(f"--episodes must be positive, got {episodes}")
@@ -81,9 +84,8 @@ def distill(
     cfg = ckpt_io.task_config_of(ckpt)
     rnd = dataclasses.replace(cfg.randomization, level=randomize)
     if object_pose is not None:
-        rnd = dataclasses.replace(
-            rnd, object_pose_center=tuple(parse_floats(object_pose, 3, "--object-pose"))
-        )
+        x, y, yaw = parse_floats(object_pose, 3, "--object-pose")
+        rnd = dataclasses.replace(rnd, object_pose_center=(x, y, fold_box_yaw(yaw)))
     if pose_spread is not None:
         xy_m, yaw_rad = parse_floats(pose_spread, 2, "--pose-spread")
         if xy_m < 0 or yaw_rad < 0:

@@ -1,9 +1,9 @@
 """Choose the trajectory to replay for a measured box pose.
 
 A trajectory is a candidate when its initial object pose is within max_distance_m (in x, y)
-and max_yaw_deg (yaw, wrapped to [-180, 180) deg) of the measured pose. Among candidates the
-most robust one wins: the highest replay_success_rate (trajectories never replayed rank below
-any measured rate), then the smallest combined distance
+and max_yaw_deg (yaw modulo the box's half turn, in [-90, 90) deg) of the measured pose.
+Among candidates the most robust one wins: the highest replay_success_rate (trajectories
+never replayed rank below any measured rate), then the smallest combined distance
     distance = position_m + yaw_weight_m_per_rad * |yaw difference, rad|.
 """
 
@@ -11,7 +11,7 @@ import dataclasses
 import math
 import shlex
 
-from privreal.trajectory import Library, Trajectory
+from privreal.trajectory import Library, Trajectory, fold_box_yaw
 
 
 @dataclasses.dataclass
@@ -49,7 +49,7 @@ def match(traj: Trajectory, pose: tuple[float, float, float], yaw_weight_m_per_r
     """How far `traj` starts from `pose` (x, y, yaw), m, m, rad."""
     tx, ty, tyaw = traj.object_pose
     position = math.hypot(tx - pose[0], ty - pose[1])
-    dyaw = (tyaw - pose[2] + math.pi) % (2 * math.pi) - math.pi
+    dyaw = fold_box_yaw(tyaw - pose[2])
     return Match(traj, position, math.degrees(dyaw), position + yaw_weight_m_per_rad * abs(dyaw))
 
 
@@ -80,7 +80,8 @@ def distill_command(
     max_yaw_deg: float = 10.0,
 ) -> str:
     """The `privreal distill` command line that makes trajectories for `pose`, from the
-    library's provenance (its checkpoint and robot) where recorded.
+    library's provenance (its checkpoint and robot) where recorded; the yaw folded as the
+    policy was trained, within a quarter turn of the table's axes.
 
     Its pose randomization spans half of the selection's tolerances around `pose` (x and y
     each within max_distance_m / 2, so at most 0.71 max_distance_m away; yaw within
@@ -89,7 +90,7 @@ def distill_command(
     a tenth of the time."""
     checkpoint = library.provenance.get("checkpoint", "CHECKPOINT")
     robot = library.provenance.get("robot", "panda")
-    x, y, yaw = (f"{v:.4f}" for v in pose)
+    x, y, yaw = (f"{v:.4f}" for v in (pose[0], pose[1], fold_box_yaw(pose[2])))
     spread = f"{max_distance_m / 2:.4f},{math.radians(max_yaw_deg) / 2:.4f}"
     out = f"traj_{x}_{y}_{yaw}.mcap".replace("-", "m")
     return shlex.join(
