@@ -49,7 +49,8 @@ def distill(
         str | None,
         typer.Option(
             help="xy,yaw (m, rad): half-widths of the object-pose randomization around its "
-            "centre (default 0.08,0.5236; strong doubles them, none turns them off)."
+            "centre (default: the checkpoint's, 0.08,0.5236 for the shipped policies; strong "
+            "doubles them, none turns them off)."
         ),
     ] = None,
     robot: Annotated[str, typer.Option(help="Target robot: panda or fr3.")] = "panda",

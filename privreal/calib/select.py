@@ -80,8 +80,8 @@ def distill_command(
     max_yaw_deg: float = 10.0,
 ) -> str:
     """The `privreal distill` command line that makes trajectories for `pose`, from the
-    library's provenance (its checkpoint and robot) where recorded; the yaw folded as the
-    policy was trained, within a quarter turn of the table's axes.
+    library's provenance (its checkpoint and robot) where recorded, with the yaw folded into
+    [-pi/2, pi/2) (a half-turned box is the same box; the policies trained near yaw 0).
 
     Its pose randomization spans half of the selection's tolerances around `pose` (x and y
     each within max_distance_m / 2, so at most 0.71 max_distance_m away; yaw within
