@@ -17,7 +17,8 @@ import numpy as np
 from privreal.errors import BadInput
 
 ARM_DOF = 7
-CONTROL_DT = 1e-3  # s, the Franka's command period
+CONTROL_RATE_HZ = 1000  # the Franka's command rate (libfranka's 1 kHz loop)
+CONTROL_DT = 1 / CONTROL_RATE_HZ  # s
 
 
 def fold_box_yaw(yaw_rad: float) -> float:
@@ -45,7 +46,7 @@ class ArmSegment:
 
     @property
     def duration_s(self) -> float:
-        return (len(self.q) - 1) * CONTROL_DT
+        return (len(self.q) - 1) / CONTROL_RATE_HZ  # 3.772, not 3.7720000000000002
 
 
 @dataclasses.dataclass

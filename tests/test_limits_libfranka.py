@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 from libfranka_ref import limit_with
 
+import privreal.robot.limits as limits_module
+from privreal.paths import ROBOTS_DIR
 from privreal.retime import retime_path
 from privreal.retime.samples import random_smooth_path
 from privreal.robot.limits import load_limits
@@ -39,3 +41,15 @@ def test_limits_file_agrees_with_the_urdf():
     np.testing.assert_array_equal(model.velocityLimit, limits.dq_max)
     np.testing.assert_array_equal(model.effortLimit, limits.tau_max)
     assert [model.names[i] for i in range(1, model.njoints)] == list(limits.joint_names)
+
+
+def test_limits_file_at_another_control_rate_is_refused(tmp_path, monkeypatch):
+    # Every stream is sampled on the 1 ms grid, so a 500 Hz limits file cannot describe it.
+    text = (ROBOTS_DIR / "panda.toml").read_text()
+    assert "control_rate_hz = 1000" in text
+    (tmp_path / "panda.toml").write_text(
+        text.replace("control_rate_hz = 1000", "control_rate_hz = 500")
+    )
+    monkeypatch.setattr(limits_module, "ROBOTS_DIR", tmp_path)
+    with pytest.raises(ValueError, match="control_rate_hz 500, expected 1000"):
+        limits_module.load_limits.__wrapped__("panda")

@@ -34,7 +34,7 @@ from privreal.errors import BadInput, CheckFailed
 from privreal.io.atomic import check_writable_dir
 from privreal.report import failing_summary, run_checks
 from privreal.robot.limits import RobotLimits
-from privreal.trajectory import ARM_DOF, ArmSegment, Trajectory
+from privreal.trajectory import ARM_DOF, CONTROL_RATE_HZ, ArmSegment, Trajectory
 
 FORMAT = "privreal-franka-csv"
 FORMAT_VERSION = 2
@@ -125,7 +125,7 @@ def _render(traj: Trajectory, limits: RobotLimits, provenance: dict, checks: dic
                 {
                     "type": "arm",
                     "csv": name,
-                    "duration_s": (len(step.q) - 1) / limits.control_rate_hz,
+                    "duration_s": step.duration_s,
                     "samples": len(step.q),
                     "payload_kg": step.payload_kg,
                     "gripper": [a.to_dict() for a in step.gripper_actions],
@@ -162,5 +162,5 @@ def segment_csv(seg: ArmSegment) -> str:
     values = (np.hstack([seg.q, seg.dq, seg.ddq]).astype(np.float64) + 0.0).tolist()
     lines = [CSV_HEADER]
     for i, row in enumerate(values):
-        lines.append(f"{i / 1000:.3f}," + ",".join([f"{v:.17g}" for v in row]))
+        lines.append(f"{i / CONTROL_RATE_HZ:.3f}," + ",".join([f"{v:.17g}" for v in row]))
     return "\n".join(lines) + "\n"

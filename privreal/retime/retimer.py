@@ -12,7 +12,7 @@ from privreal.errors import BadInput
 from privreal.retime.ruckig_chain import Knots, make_reachable, sample_chain, solve_chain
 from privreal.retime.toppra_profile import path_through, time_optimal
 from privreal.robot.limits import RobotLimits
-from privreal.trajectory import ARM_DOF, CONTROL_DT, ArmSegment
+from privreal.trajectory import ARM_DOF, CONTROL_DT, CONTROL_RATE_HZ, ArmSegment
 
 N_REST = 3  # extra at-rest copies of the final state: backward dq, ddq are 0 at the last row
 SAME_WAYPOINT_RAD = 1e-9  # consecutive waypoints closer than this (max-norm) are one waypoint
@@ -134,7 +134,7 @@ def _stream_times(tau: np.ndarray, t_end: np.ndarray, durations: np.ndarray) -> 
     span = t_knot[i + 1] - t_knot[i]
     frac = np.clip(np.divide(tau - t_knot[i], span, out=np.zeros_like(tau), where=span > 0), 0, 1)
     ticks = np.round((starts[i] + frac * durations[i]) / CONTROL_DT)
-    return ticks / round(1 / CONTROL_DT)  # 3.772, not 3.7720000000000002
+    return ticks / CONTROL_RATE_HZ  # 3.772, not 3.7720000000000002
 
 
 def retime(

@@ -8,6 +8,7 @@ import numpy as np
 
 from privreal.errors import BadInput
 from privreal.paths import ROBOTS_DIR
+from privreal.trajectory import CONTROL_RATE_HZ
 
 ROBOTS = ("panda", "fr3")
 
@@ -42,11 +43,6 @@ class RobotLimits:
     cartesian: dict[str, float]
     gripper: dict[str, float]
     velocity_model: VelocityLimitModel | None = None
-
-    @property
-    def dt(self) -> float:
-        """Controller period, s."""
-        return 1.0 / self.control_rate_hz
 
     @property
     def dq_max_effective(self) -> np.ndarray:
@@ -107,6 +103,12 @@ def load_limits(robot: str) -> RobotLimits:
     joint = raw["joint"]
     arr = lambda key: np.asarray(joint[key], dtype=float)  # noqa: E731
     model = joint.get("velocity_limit_model")
+    rate_hz = int(raw["libfranka"]["control_rate_hz"])
+    if rate_hz != CONTROL_RATE_HZ:
+        # Every trajectory, check and export is sampled on the 1 ms grid.
+        raise ValueError(
+            f"robots/{robot}.toml: control_rate_hz {rate_hz}, expected {CONTROL_RATE_HZ}"
+        )
     return RobotLimits(
         name=raw["name"],
         joint_names=tuple(joint["names"]),
@@ -119,7 +121,7 @@ def load_limits(robot: str) -> RobotLimits:
         dtau_max=arr("dtau_max"),
         epsilon=float(raw["libfranka"]["epsilon"]),
         velocity_tolerance_factor=float(raw["libfranka"]["velocity_tolerance_factor"]),
-        control_rate_hz=int(raw["libfranka"]["control_rate_hz"]),
+        control_rate_hz=rate_hz,
         cartesian=dict(raw["cartesian"]),
         gripper=dict(raw["gripper"]),
         velocity_model=None
