@@ -7,6 +7,7 @@ without libfranka's headers) runs it over a whole stream and is called through c
 
 import ctypes
 import hashlib
+import os
 import subprocess
 import tempfile
 from functools import cache
@@ -57,9 +58,10 @@ def _shim() -> ctypes.CDLL:
     tag = hashlib.sha256((SHIM + str(lib)).encode()).hexdigest()[:16]
     out = Path(tempfile.gettempdir()) / f"privreal_limitrate_{tag}.so"
     if not out.exists():
-        src = out.with_suffix(".cpp")
+        # Per-process names: pytest-xdist workers may build it at the same time on first use.
+        src = out.with_suffix(f".{os.getpid()}.cpp")
         src.write_text(SHIM)
-        tmp = out.with_suffix(".tmp.so")
+        tmp = out.with_suffix(f".{os.getpid()}.tmp.so")
         subprocess.run(
             [
                 "g++",
@@ -75,6 +77,7 @@ def _shim() -> ctypes.CDLL:
             check=True,
         )
         tmp.replace(out)
+        src.unlink()
     dll = ctypes.CDLL(str(out))
     dll.limit_stream.restype = None
     return dll
