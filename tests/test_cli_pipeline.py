@@ -96,6 +96,35 @@ def test_validate_json_reports_the_failing_trajectory(libs):
             assert check["ok"] == (check["worst"] <= 1)
 
 
+def test_validate_checks_an_export_folder_from_its_csvs(libs, tmp_path):
+    """What a runner would stream is checked as read back; an edited CSV fails (exit 1)."""
+    out = tmp_path / "replay"
+    assert invoke("export", libs["good"], "--format", "franka-csv", "--out", out).exit_code == 0
+    result = invoke("validate", out, "--json")
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["ok"] is True and [t["id"] for t in report["trajectories"]] == ["golden_000"]
+    # Joint 1 jumps 2 mrad from row 101 on: 2 rad/s in one tick, still inside its range.
+    csv = out / "segment_000.csv"
+    lines = csv.read_text().splitlines()
+    for i in range(101, len(lines)):
+        t, q1, *rest = lines[i].split(",")
+        lines[i] = ",".join([t, repr(float(q1) + 0.002), *rest])
+    csv.write_text("\n".join(lines) + "\n")
+    result = invoke("validate", out, "--json")
+    assert result.exit_code == 1
+    checks = json.loads(result.stdout)["trajectories"][0]["checks"]
+    assert checks["position"]["ok"] is True
+    assert checks["acceleration"]["ok"] is False and checks["jerk"]["ok"] is False
+    result = invoke("validate", out, "--replay")
+    assert result.exit_code == 2 and "--replay needs the trajectory library" in result.stderr
+    (out / "plan.json").unlink()
+    result = invoke("validate", out)
+    assert result.exit_code == 2 and result.stdout == ""
+    assert_one_line_error(result.stderr)
+    assert "holds no plan.json" in result.stderr
+
+
 def test_validate_table_marks_failures(libs):
     result = invoke("validate", libs["mixed"])
     assert result.exit_code == 1

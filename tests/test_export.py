@@ -12,7 +12,7 @@ from libfranka_ref import limit_with
 
 from privreal.check import check_trajectory
 from privreal.errors import BadInput, CheckFailed
-from privreal.io.franka_csv import CSV_HEADER, export_franka_csv
+from privreal.io.franka_csv import CSV_HEADER, export_franka_csv, read_franka_csv
 from privreal.io.library import read_library
 from privreal.robot.limits import load_limits
 from privreal.trajectory import ArmSegment, GripperAction
@@ -262,6 +262,14 @@ def test_fr3_export_names_its_limits(traj, tmp_path):
     assert plan["robot"] == "fr3" and plan["limits"]["ddq_max"] == fr3.ddq_max.tolist()
 
 
+def test_an_fr3_export_reads_back_for_the_fr3(traj, tmp_path):
+    fr3 = load_limits("fr3")
+    export(traj, tmp_path / "out", limits=fr3)
+    provenance = read_franka_csv(tmp_path / "out").provenance
+    assert golden.golden_provenance()["robot"] == "panda"
+    assert provenance["robot"] == "fr3" and provenance["limits"] == fr3.to_dict()
+
+
 @pytest.mark.parametrize("robot", ["panda", "fr3"])
 def test_exported_csvs_pass_libfranka_limitrate_unchanged(traj, tmp_path, robot):
     """The acceptance test of the format: libfranka's own rate limiter leaves every exported
@@ -270,3 +278,63 @@ def test_exported_csvs_pass_libfranka_limitrate_unchanged(traj, tmp_path, robot)
     for path in export(traj, tmp_path / "out", limits=limits)[1:]:
         q = np.loadtxt(path, delimiter=",", skiprows=1)[:, 1:8]
         assert np.max(np.abs(limit_with(q, limits) - q)) <= 1e-9
+
+
+def test_an_export_reads_back_as_the_trajectory_it_came_from(traj, tmp_path):
+    export(traj, tmp_path / "out")
+    library = read_franka_csv(tmp_path / "out")
+    assert library.provenance == {**golden.golden_provenance(), "limits": PANDA.to_dict()}
+    (back,) = library.trajectories
+    assert back.id == traj.id and back.object_pose == traj.object_pose
+    assert back.start_q.tobytes() == traj.start_q.tobytes()
+    assert [type(s) for s in back.steps] == [type(s) for s in traj.steps]
+    for got, want in zip(back.steps, traj.steps, strict=True):
+        if isinstance(want, ArmSegment):
+            for name in ("q", "dq", "ddq"):  # bit-exact; -0.0 is written as 0
+                assert (getattr(got, name) + 0.0).tobytes() == (getattr(want, name) + 0.0).tobytes()
+            assert got.payload_kg == want.payload_kg
+            assert got.gripper_actions == want.gripper_actions
+        else:
+            assert got == want
+    assert check_trajectory(back, PANDA, None) == check_trajectory(traj, PANDA, None)
+
+
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda d: (d / "plan.json").unlink(), "holds no plan.json"),
+        (lambda d: (d / "plan.json").write_text("{"), "cannot read"),
+        (lambda d: _edit_plan(d, format="other"), "not a privreal franka-csv plan"),
+        (lambda d: _edit_plan(d, format_version=1), "format version 1"),
+        (lambda d: (d / "segment_001.csv").unlink(), "segment_001.csv"),
+        (lambda d: _edit_csv(d, lambda lines: lines[:-1]), "rows, plan.json says"),
+        (lambda d: _edit_csv(d, lambda lines: ["t,q1"] + lines[1:]), "header"),
+        (lambda d: _edit_csv(d, lambda lines: [lines[0], lines[2], *lines[2:]]), "1 ms grid"),
+        (
+            lambda d: _edit_csv(d, lambda lines: [*lines[:5], "0.004,x", *lines[6:]]),
+            "row 5 does not hold",
+        ),
+        (
+            lambda d: _edit_csv(
+                d, lambda lines: [*lines[:5], lines[5].replace(",", ",x", 1), *lines[6:]]
+            ),
+            "could not convert",
+        ),
+    ],
+)
+def test_a_damaged_export_is_refused_in_one_line(traj, tmp_path, damage, message):
+    export(traj, tmp_path / "out")
+    damage(tmp_path / "out")
+    with pytest.raises(BadInput, match=message) as info:
+        read_franka_csv(tmp_path / "out")
+    assert "\n" not in str(info.value)
+
+
+def _edit_plan(folder: Path, **fields) -> None:
+    plan = json.loads((folder / "plan.json").read_text())
+    (folder / "plan.json").write_text(json.dumps({**plan, **fields}))
+
+
+def _edit_csv(folder: Path, edit) -> None:
+    path = folder / "segment_000.csv"
+    path.write_text("\n".join(edit(path.read_text().splitlines())) + "\n")

@@ -16,6 +16,10 @@ from privreal_cli.common import command, emit_json, log, parse_floats
 EXPORT_FORMATS = ("franka-csv",)
 
 FileArg = Annotated[Path, typer.Argument(help="Trajectory library (.mcap) made by distill.")]
+CheckedArg = Annotated[
+    Path,
+    typer.Argument(help="Trajectory library (.mcap) made by distill, or a folder made by export."),
+]
 RobotOpt = Annotated[
     str | None,
     typer.Option("--robot", help="Target robot, panda or fr3 (default: the library's robot)."),
@@ -125,7 +129,7 @@ def _dropped_text(summary: dict) -> str:
 
 @command
 def validate(
-    file: FileArg,
+    file: CheckedArg,
     robot: RobotOpt = None,
     replay: Annotated[
         bool, typer.Option("--replay", help="Also measure each trajectory's replay success.")
@@ -136,14 +140,21 @@ def validate(
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Re-run every check on a trajectory library from the file alone.
+    """Re-run every check on a trajectory library, or on an export folder (what a runner
+    would stream, read back from its CSVs), from the files alone.
 
     Exit 0 if every trajectory passes its hard checks, 1 if one fails, 2 on bad input.
     """
+    from privreal.io.franka_csv import read_franka_csv
     from privreal.io.library import read_library
     from privreal.report import format_table, plot_trajectory, validate_library
 
-    library = read_library(file)
+    if file.is_dir() and replay:
+        raise BadInput(
+            f"--replay needs the trajectory library: {file} is an export folder, which holds "
+            "no simulation record; validate the .mcap it came from"
+        )
+    library = read_franka_csv(file) if file.is_dir() else read_library(file)
     limits = _limits(robot, library.provenance)
     replay_fn = _replay_fn(library.provenance) if replay else None
     report = validate_library(library, limits, replay_fn)

@@ -15,6 +15,8 @@ Layout of the output folder (see docs of the CLI `privreal export`):
 - segment_NNN.csv: header t,q1..q7,dq1..dq7,ddq1..ddq7; t = i * 1 ms written "%.3f"; rad,
   rad/s, rad/s^2 written "%.17g" (round-trips every float64); first and last rows at rest.
 
+read_franka_csv reads a folder back bit-exactly, for `privreal validate replay/`.
+
 The folder appears whole or not at all: files go into a hidden temporary folder beside it,
 which is then renamed. An existing --out must be empty or hold a previous privreal export
 (plan.json and segment_NNN.csv only), which is replaced; anything else is refused, so an
@@ -34,7 +36,15 @@ from privreal.errors import BadInput, CheckFailed
 from privreal.io.atomic import check_writable_dir
 from privreal.report import failing_summary, run_checks
 from privreal.robot.limits import RobotLimits
-from privreal.trajectory import ARM_DOF, CONTROL_RATE_HZ, ArmSegment, Trajectory
+from privreal.trajectory import (
+    ARM_DOF,
+    CONTROL_RATE_HZ,
+    ArmSegment,
+    GripperAction,
+    Library,
+    Step,
+    Trajectory,
+)
 
 FORMAT = "privreal-franka-csv"
 FORMAT_VERSION = 2
@@ -164,3 +174,93 @@ def segment_csv(seg: ArmSegment) -> str:
     for i, row in enumerate(values):
         lines.append(f"{i / CONTROL_RATE_HZ:.3f}," + ",".join([f"{v:.17g}" for v in row]))
     return "\n".join(lines) + "\n"
+
+
+def read_franka_csv(out_dir: Path | str) -> Library:
+    """Read an export folder back as a one-trajectory Library, so that what a runner would
+    stream can be checked from the files alone. Its provenance is plan.json's, with the
+    robot and limits the plan was exported for.
+
+    Floats round-trip bit-exactly (written "%.17g"). Raises BadInput (one line) if the folder,
+    plan.json or a CSV is missing, of another format, or malformed (header, row count, times
+    off the 1 ms grid). The checks stored in plan.json are not trusted: the Trajectory's
+    `checks` is empty, for the caller to run afresh.
+    """
+    out_dir = Path(out_dir)
+    plan_path = out_dir / "plan.json"
+    try:
+        plan = json.loads(plan_path.read_text())
+    except FileNotFoundError:
+        raise BadInput(
+            f"{out_dir} holds no plan.json; give a folder made by `privreal export`"
+        ) from None
+    except (OSError, ValueError) as exc:
+        raise BadInput(f"cannot read {plan_path}: {_reason(exc)}") from None
+    if not isinstance(plan, dict) or plan.get("format") != FORMAT:
+        raise BadInput(f"{plan_path} is not a privreal franka-csv plan (written by another tool?)")
+    if plan.get("format_version") != FORMAT_VERSION:
+        raise BadInput(
+            f"{plan_path} is franka-csv format version {plan.get('format_version')}; this "
+            f"privreal reads version {FORMAT_VERSION}: export it again"
+        )
+    try:
+        steps: list[Step] = []
+        for step in plan["steps"]:
+            if step["type"] == "arm":
+                seg = _read_segment(out_dir / step["csv"], step["samples"])
+                seg.payload_kg = float(step["payload_kg"])
+                seg.gripper_actions = [GripperAction.from_dict(a) for a in step["gripper"]]
+                steps.append(seg)
+            elif step["type"] == "gripper":
+                steps.append(GripperAction.from_dict(step))
+            else:
+                raise ValueError(f"unknown step type {step['type']!r}")
+        start_q = np.asarray(plan["start_q"], dtype=np.float64)
+        if start_q.shape != (ARM_DOF,) or len(plan["object_pose"]) != 3:
+            raise ValueError("start_q must hold 7 joints and object_pose x, y, yaw")
+        traj = Trajectory(
+            id=plan["trajectory_id"],
+            object_pose=tuple(plan["object_pose"]),
+            start_q=start_q,
+            steps=steps,
+        )
+        # The export's robot and limits, which may differ from the library's (--robot).
+        provenance = {**plan["provenance"], "robot": plan["robot"], "limits": plan["limits"]}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise BadInput(
+            f"{out_dir} is a damaged franka-csv export ({_reason(exc)}); export it again"
+        ) from None
+    return Library(trajectories=[traj], provenance=provenance)
+
+
+def _read_segment(path: Path, samples: int) -> ArmSegment:
+    """One segment_NNN.csv as an ArmSegment; ValueError on any defect."""
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as exc:
+        raise ValueError(f"{path.name}: {exc.strerror}") from None
+    if not lines or lines[0] != CSV_HEADER:
+        raise ValueError(f"{path.name}: header is not {CSV_HEADER[:20]}...")
+    rows = lines[1:]
+    if len(rows) != samples:
+        raise ValueError(f"{path.name}: {len(rows)} rows, plan.json says {samples}")
+    fields = [row.split(",") for row in rows]
+    bad = next((i for i, f in enumerate(fields) if len(f) != 1 + 3 * ARM_DOF), None)
+    if bad is not None:
+        raise ValueError(f"{path.name}: row {bad + 1} does not hold t and 21 joint values")
+    try:
+        values = np.array(fields, dtype=np.float64)
+    except ValueError as exc:
+        raise ValueError(f"{path.name}: {exc}") from None
+    ticks = np.arange(len(rows))
+    if not np.array_equal(np.round(values[:, 0] * CONTROL_RATE_HZ), ticks):
+        raise ValueError(f"{path.name}: times are not on the 1 ms grid from 0")
+    q, dq, ddq = np.split(values[:, 1:], 3, axis=1)
+    return ArmSegment(q=q, dq=dq, ddq=ddq)
+
+
+def _reason(exc: Exception) -> str:
+    """One line on why a plan or CSV could not be read."""
+    if isinstance(exc, KeyError):
+        return f"missing key {exc}"
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
