@@ -21,3 +21,9 @@ class CheckFailed(PrivrealError):
 
 class RetimeFailed(CheckFailed):
     """A path could not be retimed within the limits (toppra or ruckig found no solution)."""
+
+
+class RobotStopped(PrivrealError):
+    """The real robot or its gripper stopped a plan that had started (exit 1)."""
+
+    exit_code = 1

@@ -3,8 +3,9 @@
 A real Franka moves its arm and its gripper with separate commands, so a trajectory is an
 ordered list of steps: arm segments (1 kHz joint streams, rest to rest) and gripper actions.
 A gripper action is either a step of its own (the arm at rest) or timed within an arm segment:
-issued at `at_s` into the segment while the arm moves, as a runner does from a second thread
-(libfranka's `Gripper` is its own connection). A policy that narrows its fingers or grasps
+issued at `at_s` into the segment while the arm moves, from a second thread of control
+(libfranka's `Gripper` is its own connection; privreal.robot.runner uses a process, since
+pylibfranka's blocking gripper calls hold Python's GIL). A policy that narrows its fingers or grasps
 while its arm moves (pivot-grasp tips the box so) needs the second kind.
 """
 

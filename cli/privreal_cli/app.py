@@ -5,7 +5,7 @@ import sys
 import typer
 from typer._click.exceptions import ClickException
 
-from privreal_cli import calib, demo, pipeline, train
+from privreal_cli import calib, demo, pipeline, robot, train
 
 app = typer.Typer(
     name="privreal",
@@ -18,6 +18,7 @@ app = typer.Typer(
 train.register(app)
 pipeline.register(app)
 calib.register(app)
+robot.register(app)
 demo.register(app)
 
 

@@ -7,8 +7,8 @@ Layout of the output folder (see docs of the CLI `privreal export`):
   and {"type": "gripper", "action": "move"|"grasp", "width_m", "speed_mps", "force_n"}. A
   gripper step runs with the arm at rest, once the gripper is free; an arm step's "gripper"
   lists the actions to issue while it streams, the same fields plus "at_s" (the stream's
-  time, on its 1 ms grid, at which the runner sends the action from a second thread;
-  libfranka's Gripper is its own connection and its move/grasp block that thread only, and
+  time, on its 1 ms grid, at which the runner sends the action from a second thread or
+  process; libfranka's Gripper is its own connection and its move/grasp block only that, and
   the gripper check guarantees the previous action has finished by then at its speed, from
   the hand's widest at the start). Format version 2 added "gripper" to
   the arm steps: a runner that ignores it would move the arm without its grasp.
