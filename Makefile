@@ -18,5 +18,6 @@ lint:
 bench:
 	$(PYTHON) benchmarks/sim_throughput.py
 	$(PYTHON) benchmarks/pipeline.py
+	$(PYTHON) benchmarks/runner_loop.py
 
 .PHONY: setup demo test lint bench
