@@ -30,12 +30,14 @@ class _Period:
 class FakeRobot:
     """q_d (7,) rad: the pose the robot rests at. late: indices of control cycles (counted over
     all streams) that come 2 ms after the one before instead of 1 ms. settle (7,) rad: added
-    to q_d when a stream finishes (a robot that rests a hair off its last command)."""
+    to q_d when a stream finishes (a robot that rests a hair off its last command).
+    first_period_s: the time the first readOnce of a stream reports."""
 
-    def __init__(self, q_d, late=(), settle=None):
+    def __init__(self, q_d, late=(), settle=None, first_period_s=0.0):
         self.q_d = np.asarray(q_d, dtype=float)
         self.late = set(late)
         self.settle = np.zeros(7) if settle is None else np.asarray(settle, dtype=float)
+        self.first_period_s = first_period_s
         self.streams: list[dict] = []
         self.loads: list[float] = []
         self.collision_behavior = None
@@ -63,14 +65,15 @@ class _Control:
         self._robot, self._stream, self._first = robot, stream, True
 
     def readOnce(self):  # noqa: N802 - pylibfranka's name
-        """The next cycle's state and period, in real time (1 ms, late ones 2 ms)."""
+        """The next cycle's state and the time since the last one: real time, 1 ms apart
+        (late ones 2 ms); the first reports the robot's first_period_s."""
         if self._first:
-            period, self._due = 0.0, time.monotonic()
+            period, self._due = self._robot.first_period_s, time.monotonic()
         else:
             period = 0.002 if self._robot.cycles in self._robot.late else 0.001
+            self._due += period
         self._first = False
         self._robot.cycles += 1
-        self._due += period
         while time.monotonic() < self._due:
             pass
         return _State(self._robot.q_d), _Period(period)

@@ -101,6 +101,13 @@ def test_a_late_cycle_skips_a_row_and_stays_on_time(plan, gripper_log):
     np.testing.assert_array_equal(q[50:], seg.q[51:])  # cycle 50 came at 51 ms: row 51
 
 
+def test_the_first_cycle_sends_the_first_row_whatever_time_it_reports(plan, gripper_log):
+    traj, _ = plan
+    robot = FakeRobot(traj.start_q, first_period_s=0.005)
+    run(plan, robot)
+    np.testing.assert_array_equal(np.array(robot.streams[0]["q"]), traj.steps[0].q)
+
+
 def test_an_arm_a_hair_off_the_start_is_brought_there_first(plan, gripper_log):
     traj, _ = plan
     q_d = traj.start_q + np.r_[0.004, -0.002, 0, 0, 0, 0, 0.001]

@@ -3,9 +3,9 @@
 The plan is a folder from `privreal export`, read back from its files (read_franka_csv) and
 checked afresh against the robot's limits before the robot is touched. Then, step by step:
 - an arm step is streamed row by row at 1 kHz through libfranka's external joint-position
-  loop (`start_joint_position_control`, `readOnce`/`writeOnce`); the row sent is the one at
-  the loop's elapsed time, so a late cycle skips rows as libfranka's own examples do, and
-  the last row carries `motion_finished`;
+  loop (`start_joint_position_control`, `readOnce`/`writeOnce`); the first cycle sends the
+  first row, each later one the row at the loop's elapsed time since, so a late cycle skips
+  rows as libfranka's own examples do, and the last row carries `motion_finished`;
 - every stream starts at the robot's commanded pose `q_d`, as libfranka requires: where
   `q_d` is not the step's first row (the robot is elsewhere before the plan, or settled
   a hair off between steps), an approach segment from `q_d` is retimed and checked like the
@@ -283,7 +283,8 @@ def _stream(franka, robot, s: Stream, gripper: GripperProcess, progress) -> dict
     elapsed_s, commands, sent = 0.0, 0, []
     while True:
         _, period = control.readOnce()
-        elapsed_s += period.to_sec()
+        if commands:  # the first cycle sends row 0 (= q_d), whatever time it reports
+            elapsed_s += period.to_sec()
         k = min(round(elapsed_s * CONTROL_RATE_HZ), last)
         while timed and timed[0][0] <= k:
             tick, action = timed.pop(0)
