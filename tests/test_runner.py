@@ -223,3 +223,10 @@ def test_cli_with_no_robot_there_says_so_in_one_line(fr3_export):
         "error: cannot connect to the robot at 127.0.0.1: libfranka: Connection to FCI "
         "refused. Please install FCI feature or enable FCI mode in Desk."
     ]
+
+
+def test_a_gripper_that_is_not_there_is_reported_in_one_line():
+    """The real pylibfranka.Gripper, in the runner's spawned gripper process."""
+    with pytest.raises(RobotStopped, match="^the gripper did not connect: libfranka: Connection"):
+        with runner.GripperProcess("127.0.0.1"):
+            pass
