@@ -40,11 +40,11 @@ def execute(
     ] = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Check an exported plan again from its files, then stream it to a real FR3 through
-    pylibfranka: arm steps at 1 kHz, gripper actions from a process of their own.
+    """Check an exported plan again from its files, then run it on a real FR3 (pylibfranka).
 
-    Exit 0 when the plan ran to its end, 1 if a check failed or the robot stopped it, 2 on
-    bad input. Keep the stop button at hand.
+    Exit 0: the plan ran to its end; 1: a check failed or the robot stopped it; 2: bad input.
+
+    Keep the stop button at hand.
     """
     from privreal.io.franka_csv import read_franka_csv
     from privreal.robot import runner
