@@ -307,6 +307,11 @@ def test_an_export_reads_back_as_the_trajectory_it_came_from(traj, tmp_path):
         (lambda d: _edit_plan(d, format="other"), "not a privreal franka-csv plan"),
         (lambda d: _edit_plan(d, format_version=1), "format version 1"),
         (lambda d: (d / "segment_001.csv").unlink(), "segment_001.csv"),
+        (lambda d: _edit_plan_step(d, csv="../plan.json"), "not a segment_NNN.csv"),
+        (
+            lambda d: _edit_csv(d, lambda lines: [*lines[:7], _nan_q1(lines[7]), *lines[8:]]),
+            "row 7 holds nan",
+        ),
         (lambda d: _edit_csv(d, lambda lines: lines[:-1]), "rows, plan.json says"),
         (lambda d: _edit_csv(d, lambda lines: ["t,q1"] + lines[1:]), "header"),
         (lambda d: _edit_csv(d, lambda lines: [lines[0], lines[2], *lines[2:]]), "1 ms grid"),
@@ -333,6 +338,17 @@ def test_a_damaged_export_is_refused_in_one_line(traj, tmp_path, damage, message
 def _edit_plan(folder: Path, **fields) -> None:
     plan = json.loads((folder / "plan.json").read_text())
     (folder / "plan.json").write_text(json.dumps({**plan, **fields}))
+
+
+def _edit_plan_step(folder: Path, **fields) -> None:
+    plan = json.loads((folder / "plan.json").read_text())
+    plan["steps"][0].update(fields)
+    (folder / "plan.json").write_text(json.dumps(plan))
+
+
+def _nan_q1(line: str) -> str:
+    t, _, *rest = line.split(",")
+    return ",".join([t, "nan", *rest])
 
 
 def _edit_csv(folder: Path, edit) -> None:

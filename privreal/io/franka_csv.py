@@ -51,7 +51,8 @@ FORMAT_VERSION = 2
 CSV_HEADER = ",".join(
     ["t"] + [f"{name}{j}" for name in ("q", "dq", "ddq") for j in range(1, ARM_DOF + 1)]
 )
-_EXPORT_ENTRY = re.compile(r"plan\.json|segment_\d{3}\.csv")
+_SEGMENT_NAME = re.compile(r"segment_\d{3}\.csv")
+_EXPORT_ENTRY = re.compile(rf"plan\.json|{_SEGMENT_NAME.pattern}")
 
 
 def export_franka_csv(
@@ -183,7 +184,7 @@ def read_franka_csv(out_dir: Path | str) -> Library:
 
     Floats round-trip bit-exactly (written "%.17g"). Raises BadInput (one line) if the folder,
     plan.json or a CSV is missing, of another format, or malformed (header, row count, times
-    off the 1 ms grid). The checks stored in plan.json are not trusted: the Trajectory's
+    off the 1 ms grid, a nan or inf). The checks stored in plan.json are not trusted: the Trajectory's
     `checks` is empty, for the caller to run afresh.
     """
     out_dir = Path(out_dir)
@@ -207,6 +208,8 @@ def read_franka_csv(out_dir: Path | str) -> Library:
         steps: list[Step] = []
         for step in plan["steps"]:
             if step["type"] == "arm":
+                if not _SEGMENT_NAME.fullmatch(step["csv"]):
+                    raise ValueError(f"arm step names {step['csv']!r}, not a segment_NNN.csv")
                 seg = _read_segment(out_dir / step["csv"], step["samples"])
                 seg.payload_kg = float(step["payload_kg"])
                 seg.gripper_actions = [GripperAction.from_dict(a) for a in step["gripper"]]
@@ -252,6 +255,9 @@ def _read_segment(path: Path, samples: int) -> ArmSegment:
         values = np.array(fields, dtype=np.float64)
     except ValueError as exc:
         raise ValueError(f"{path.name}: {exc}") from None
+    finite = np.isfinite(values).all(axis=1)
+    if not finite.all():
+        raise ValueError(f"{path.name}: row {np.argmin(finite) + 1} holds nan or inf")
     ticks = np.arange(len(rows))
     if not np.array_equal(np.round(values[:, 0] * CONTROL_RATE_HZ), ticks):
         raise ValueError(f"{path.name}: times are not on the 1 ms grid from 0")
