@@ -184,8 +184,8 @@ def read_franka_csv(out_dir: Path | str) -> Library:
 
     Floats round-trip bit-exactly (written "%.17g"). Raises BadInput (one line) if the folder,
     plan.json or a CSV is missing, of another format, or malformed (header, row count, times
-    off the 1 ms grid, a nan or inf). The checks stored in plan.json are not trusted: the Trajectory's
-    `checks` is empty, for the caller to run afresh.
+    off the 1 ms grid, a nan or inf). The checks stored in plan.json are not trusted: the
+    Trajectory's `checks` is empty, for the caller to run afresh.
     """
     out_dir = Path(out_dir)
     plan_path = out_dir / "plan.json"
